@@ -1,21 +1,37 @@
 # Two commands on a fresh clone: `make demo` runs the main job, `make test` runs the suite.
+# Both install from constraints.txt, the versions the suite was last run with; `make lock` refreshes it.
 PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+# torch is pinned to the CPU build this machine ships; a bare `torch` would pull a CUDA build.
+TORCH  := torch==2.13.0
 
-.PHONY: demo test setup clean
+.PHONY: demo test setup lock clean
 
 setup: $(STAMP)
 
-$(STAMP): pyproject.toml Makefile scripts/system_packages.sh
+$(STAMP): pyproject.toml constraints.txt Makefile scripts/system_packages.sh
 	bash scripts/system_packages.sh
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	# torch is pinned to the CPU build this machine ships; a bare `torch` would pull a CUDA build.
-	$(PY) -m pip install --quiet "torch==2.13.0"
-	$(PY) -m pip install --quiet -e ".[test,ray]"
+	$(PY) -m pip install --quiet -c constraints.txt "$(TORCH)"
+	# opencv-contrib-python-headless replaces opencv-python-headless: the two must not be installed together
+	$(PY) -m pip uninstall --quiet -y opencv-python-headless opencv-python 2>/dev/null || true
+	$(PY) -m pip install --quiet -c constraints.txt -e ".[test,ray]"
 	touch $(STAMP)
+
+# Resolve the newest versions the dependencies allow in a scratch venv and write them to constraints.txt.
+lock:
+	rm -rf .lock-venv
+	$(PYTHON) -m venv .lock-venv
+	.lock-venv/bin/python -m pip install --quiet --upgrade pip
+	.lock-venv/bin/python -m pip install --quiet "$(TORCH)"
+	.lock-venv/bin/python -m pip install --quiet -e ".[test,ray]"
+	{ echo "# Versions installed by make (pip constraints). Refresh with: make lock"; \
+	  .lock-venv/bin/python -m pip freeze --exclude-editable; } > constraints.txt.tmp
+	mv constraints.txt.tmp constraints.txt
+	rm -rf .lock-venv
 
 demo: $(STAMP)
 	$(VENV)/bin/cqp-env demo

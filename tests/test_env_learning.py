@@ -34,22 +34,39 @@ def episode(spec, scenario, seed=0):
             return np.array([accuracy[i] for i in sorted(accuracy)]), learner, window_end, switch_step
 
 
-def test_adagrad_reset_recovers_after_an_abrupt_unary_bias_switch_where_frozen_does_not():
+def test_adagrad_reset_beats_frozen_on_average_over_worlds_after_an_abrupt_unary_bias_switch():
+    """Over 12 run seeds (12 worlds), ADAGRAD-with-reset's accuracy 10 frames after a +2.5 logit bias on
+    buildings beats the frozen Θ's by more than 0.1 on average, and recovers fully on some worlds.
+
+    Measured: frozen 0.346, adagrad-reset 0.473 (per world 0.21–0.87; plain adagrad 0.473 too, the reset
+    adds nothing here). After the switch the CQP at Θ = 1 labels most of every frame "building"; on the
+    worlds where the learner stays there the loss gives Θ no way out (docs/learners.md). The trajectory is
+    chaotic: a 1e-12 change of Θ⁰ moves one world's result by a few points, so the claim is over worlds.
+    """
     scenario = switch_scenario([0, 0, 0, 2.5, 0, 0, 0], after=35)
     late = slice(BEFORE + 10, None)  # after 10 frames of adaptation
     scores = {"frozen": [], "adagrad-reset": []}
-    for seed in (0, 1):
+    for seed in range(12):
         for spec in scores:
-            accuracy, learner, window_end, _ = episode(spec, scenario, seed)
+            accuracy = episode(spec, scenario, seed)[0]
             scores[spec].append((accuracy[:BEFORE].mean(), accuracy[late].mean()))
-            if spec == "adagrad-reset":  # the reset rule of Algorithm 6 fired, and only on window-end steps
-                assert learner.state["resets"] >= 1
-                assert all(window_end[s] for s in learner.state["reset_steps"])
-    (frozen_before, frozen_late), (adaptive_before, adaptive_late) = (np.mean(scores[k], 0) for k in scores)
-    print(f"\nmean of seeds 0, 1 — before switch: frozen {frozen_before:.3f}, adagrad-reset {adaptive_before:.3f}; "
-          f"frames {BEFORE + 10}-49: frozen {frozen_late:.3f}, adagrad-reset {adaptive_late:.3f}")
-    assert frozen_before > frozen_late + 0.3, "the planted switch should hurt a fixed Θ"
-    assert adaptive_late > frozen_late + 0.1
+    frozen, adaptive = (np.array(scores[k]) for k in scores)
+    print(f"\nmean of seeds 0-11 — before switch: frozen {frozen[:, 0].mean():.3f}, adagrad-reset "
+          f"{adaptive[:, 0].mean():.3f}; frames {BEFORE + 10}-49: frozen {frozen[:, 1].mean():.3f}, "
+          f"adagrad-reset {adaptive[:, 1].mean():.3f}")
+    assert frozen[:, 0].mean() > frozen[:, 1].mean() + 0.3, "the planted switch should hurt a fixed Θ"
+    assert adaptive[:, 1].mean() > frozen[:, 1].mean() + 0.1
+    assert np.sum((adaptive[:, 1] > 0.8) & (frozen[:, 1] < 0.45)) >= 2, "full recovery on some worlds"
+
+
+def test_reset_rule_fires_only_on_window_end_steps():
+    """Algorithm 6's reset: with δ = 0.01 (ADAGRAD's steps fall below it after ~15 steady steps) it fires
+    on every world, and only at the end of a window."""
+    scenario = switch_scenario([0, 0, 0, 2.5, 0, 0, 0], after=35)
+    for seed in (0, 1):
+        _, learner, window_end, _ = episode("adagrad-reset:delta=0.01", scenario, seed)
+        assert learner.state["resets"] >= 1
+        assert all(window_end[s] for s in learner.state["reset_steps"])
 
 
 def test_drift_detector_resets_adagrad_soon_after_a_planted_switch_and_not_before():

@@ -42,6 +42,21 @@ def test_ground_plane_height_on_real_scans(kitti_frames):
 
 
 @needs_kitti
+def test_ground_plane_is_bit_reproducible_across_calls_and_threads(kitti_frames):
+    """The same scan and seed give the same plane to the last bit, in one thread or in several at once."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    scan = kitti_frames[1][0]
+    first = fit_ground_plane(scan)
+    with ThreadPoolExecutor(4) as pool:
+        planes = list(pool.map(lambda _: fit_ground_plane(scan), range(8)))
+    for plane in planes:
+        assert np.array_equal(plane.normal, first.normal) and plane.offset == first.offset
+        assert np.array_equal(plane.inliers, first.inliers)
+    assert fit_ground_plane(scan, seed=1).offset != first.offset  # the seed does decide the sample
+
+
+@needs_kitti
 def test_points_in_3d_boxes_project_into_their_2d_boxes(kitti_frames):
     for scan, calib, boxes, _, shape in kitti_frames:
         for box in boxes:

@@ -281,3 +281,17 @@ def test_prepare_command_on_real_kitti_frames(tmp_path, model_files, capsys):
     (problem,) = load_prepared(tmp_path)
     assert problem.meta["ground_fitted"] and abs(problem.meta["ground_height"] + 1.73) < 0.1
     assert problem.n_groups >= 3 and problem.gt.max() == -1  # the object benchmark has no pixel labels
+
+
+def test_prepare_is_bit_reproducible_on_a_simulated_drive(tmp_path):
+    """`cqp-env prepare` run twice on the same simulated drive writes the same arrays, ground plane included."""
+    spec = "synthetic:urban-traffic?frames=2&seed=4"
+    runs = []
+    for name in ("first", "second"):
+        assert cli.main(["prepare", spec, "--out", str(tmp_path / name), "--workers", "1", "--quiet"]) == 0
+        runs.append(load_prepared(next(p.parent for p in (tmp_path / name).rglob("*.npz"))))
+    for a, b in zip(*runs):
+        assert a.meta["ground_height"] == b.meta["ground_height"]
+        for name in ("unary", "edges", "dissim", "group", "laser_hit", "on_ground", "fcn", "agree", "differ", "gt",
+                     "superpixels"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), name

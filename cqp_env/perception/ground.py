@@ -1,14 +1,18 @@
-"""Ground plane of a Velodyne scan by RANSAC (open3d), accepted only when near-horizontal at the expected height.
+"""Ground plane of a Velodyne scan by RANSAC, accepted only when near-horizontal at the expected height.
 
 Chapter 3.3.4: the ground plane is removed before Euclidean clustering, and its points decide which
 superpixels lie "in the RANSAC plane" for the reference labels of Eq. 4.6/4.7.
+
+RANSAC is vectorised numpy on a seeded generator, so the same scan and seed give the same plane bit for
+bit. open3d's `segment_plane` was used before: its worker threads race for the best model, and the same
+scan and seed gave ground heights of −1.676, −1.699 or −1.704 m from run to run (open3d 0.20, even with
+OMP_NUM_THREADS=1).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
-import open3d as o3d  # ~2 s to import: done once here, not inside the first frame's laser stage
 
 
 class GroundPlaneError(RuntimeError):
@@ -72,7 +76,6 @@ def fit_ground_plane(
     if len(xyz) < 3 or not np.all(np.isfinite(xyz)):
         raise GroundPlaneError(f"fit_ground_plane: need ≥ 3 finite points, got {len(xyz)} points")
 
-    o3d.utility.random.seed(seed)
     rng = np.random.default_rng(seed)
     remaining = np.arange(len(xyz))
     if len(remaining) > sample_points:
@@ -81,15 +84,10 @@ def fit_ground_plane(
     for _ in range(max_attempts):
         if len(remaining) < 3:
             break
-        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(xyz[remaining]))
-        (a, b, c, d), found = cloud.segment_plane(distance_threshold=distance, ransac_n=3, num_iterations=iterations)
-        found = np.asarray(found)
-        if len(found) < 3:
+        found = ransac_plane(xyz[remaining], distance, iterations, rng)
+        if found is None:
             break
-        sign = 1.0 if c >= 0 else -1.0
-        normal, offset = sign * np.array([a, b, c]), sign * d
-        norm = np.linalg.norm(normal)
-        normal, offset = normal / norm, offset / norm
+        normal, offset, found = found
         tilt = np.degrees(np.arccos(min(1.0, normal[2])))
         height = -offset / normal[2] if abs(normal[2]) > 1e-6 else np.inf
         if tilt <= max_tilt_deg and abs(height - expected_height) <= height_tolerance:
@@ -100,6 +98,30 @@ def fit_ground_plane(
         f"fit_ground_plane: no plane within {max_tilt_deg}° of horizontal at z = {expected_height} ± {height_tolerance} m "
         f"among {len(xyz)} points; rejected planes: {rejected or 'none found'}"
     )
+
+
+def ransac_plane(xyz: np.ndarray, distance: float, iterations: int, rng: np.random.Generator, chunk: int = 50):
+    """The plane through 3 sampled points with the most points within `distance`, over `iterations` samples.
+
+    Returns (unit normal with n_z ≥ 0, offset d of n·x + d = 0, indices of its inliers), or None when every
+    sample is degenerate. Ties go to the earliest sample, so the result depends on `rng` alone.
+    """
+    triples = xyz[rng.integers(0, len(xyz), (iterations, 3))]
+    normals = np.cross(triples[:, 1] - triples[:, 0], triples[:, 2] - triples[:, 0])
+    length = np.linalg.norm(normals, axis=1)
+    valid = length > 1e-12
+    if not valid.any():
+        return None
+    normals = np.where(valid[:, None], normals, 0.0) / np.where(valid, length, 1.0)[:, None]
+    normals *= np.where(normals[:, 2] < 0, -1.0, 1.0)[:, None]
+    offsets = -np.einsum("ij,ij->i", normals, triples[:, 0])
+    counts = np.concatenate([
+        (np.abs(xyz @ normals[start:start + chunk].T + offsets[start:start + chunk]) < distance).sum(axis=0)
+        for start in range(0, iterations, chunk)])
+    counts[~valid] = -1
+    best = int(np.argmax(counts))
+    inliers = np.flatnonzero(np.abs(xyz @ normals[best] + offsets[best]) < distance)
+    return normals[best], float(offsets[best]), inliers
 
 
 def _refined(xyz: np.ndarray, support: np.ndarray, distance: float) -> GroundPlane:
