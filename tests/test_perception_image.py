@@ -12,7 +12,7 @@ from cqp_env.perception.fcn import ForegroundFCN, TorchvisionFCN, superpixel_vot
 from cqp_env.perception.graph import bhattacharyya, build_graph, dissimilarity, neighbour_edges, neighbour_threshold
 from cqp_env.perception.plda import PLDA
 from cqp_env.perception.superpixels import (slic_superpixels, superpixel_centroids, superpixel_majority,
-                                            superpixel_sizes)
+                                            superpixel_quality, superpixel_sizes)
 from cqp_env.perception.training import fcn_targets, train_fcn
 from cqp_env.perception.unary import fuse_unaries
 
@@ -27,6 +27,15 @@ def kitti():
     superpixels, m = slic_superpixels(image, n_segments=1600)
     centroids, size = superpixel_centroids(superpixels, m), superpixel_sizes(superpixels, m)
     return image, superpixels, m, centroids, size, superpixel_features(image, superpixels, m, centroids, size)
+
+
+@pytest.fixture(scope="module")
+def simulated_truth():
+    """(image, label image) of two simulated frames, an urban street and a pedestrian zone."""
+    synthetic = pytest.importorskip("cqp_env.sources.synthetic", reason="the simulated world is not installed")
+    frames = [synthetic.SyntheticDrive(profile, seed=1, horizontal_resolution_deg=0.35).frame(3)
+              for profile in ("urban-traffic", "pedestrian-zone")]
+    return [(frame.image, frame.labels) for frame in frames]
 
 
 def grid_superpixels(height, width, cell):
@@ -46,6 +55,35 @@ def test_slic_count_near_requested_on_kitti(kitti):
     for k in (0, m // 2, m - 1):  # centroids against a direct mean of pixel coordinates
         rows, cols = np.nonzero(superpixels == k)
         np.testing.assert_allclose(centroids[k], [cols.mean(), rows.mean()])
+
+
+def test_slic_quality_matches_scikit_image_on_simulated_ground_truth(simulated_truth):
+    """OpenCV's SLIC against scikit-image's at the same settings: boundary recall and undersegmentation
+    error on the simulated ground truth no worse than a few percent."""
+    from skimage.segmentation import slic
+
+    for image, labels in simulated_truth:
+        ours, m = slic_superpixels(image, 1600)
+        reference = slic(image, n_segments=1600, compactness=20.0, sigma=1.0, min_size_factor=0.2, max_num_iter=10,
+                         start_label=0)
+        (recall, error), (ref_recall, ref_error) = (superpixel_quality(s, labels) for s in (ours, reference))
+        print(f"\nm {m} vs {reference.max() + 1}; boundary recall {recall:.3f} vs {ref_recall:.3f}; "
+              f"undersegmentation error {error:.4f} vs {ref_error:.4f}")
+        assert abs(m - (reference.max() + 1)) < 0.1 * m
+        assert recall > ref_recall - 0.03 and error < ref_error * 1.05
+
+
+def test_superpixel_quality_on_hand_examples():
+    truth = np.zeros((8, 8), np.uint8)
+    truth[:, 4:] = 1
+    assert superpixel_quality(truth.astype(np.int32), truth, tolerance=0) == (1.0, 0.0)
+    one = np.zeros((8, 8), np.int32)  # one superpixel over two equal regions: half the pixels leak, no boundary
+    assert superpixel_quality(one, truth) == (0.0, 1.0)
+    shifted = np.zeros((8, 8), np.int32)
+    shifted[:, 5:] = 1  # boundary one column off: found within 1 px; column 4 leaks from both sides
+    recall, error = superpixel_quality(shifted, truth, tolerance=1)
+    assert recall == 1.0 and error == pytest.approx(16 / 64)
+    assert superpixel_quality(shifted, truth, tolerance=0)[0] == pytest.approx(0.5)
 
 
 def test_slic_rejects_bad_image():

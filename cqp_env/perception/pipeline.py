@@ -25,7 +25,7 @@ from cqp_env.perception.references import agree_labels, differ_sets
 from cqp_env.perception.superpixels import slic_superpixels, superpixel_centroids, superpixel_majority, superpixel_sizes
 from cqp_env.perception.unary import fuse_unaries
 
-PIPELINE_VERSION = 1  # bump when a change alters the problems built from the same settings
+PIPELINE_VERSION = 2  # bump when a change alters the problems built from the same settings (2: OpenCV SLIC, numpy RANSAC)
 
 
 @dataclass(frozen=True)

@@ -1,15 +1,19 @@
 """SLIC superpixels (§3.3.2), the CRF's nodes, and per-superpixel statistics computed with np.bincount."""
 from __future__ import annotations
 
+import cv2
 import numpy as np
-from skimage.segmentation import slic
 
 
 def slic_superpixels(image, n_segments=1600, compactness=20.0, sigma=1.0, min_size_factor=0.2, max_num_iter=10):
     """Over-segment an RGB image with SLIC; returns (H×W int32 map with contiguous ids 0..m-1, m).
 
-    compactness=20 and min_size_factor=0.2 keep the count near `n_segments` on KITTI images
-    (skimage's defaults merge ~20 % of them away when enforcing connectivity).
+    OpenCV's SLIC (ximgproc) on the Gaussian-smoothed (σ = `sigma`) 8-bit Lab image, grid step
+    √(HW / n_segments), `compactness` as its ruler, `max_num_iter` iterations, then segments smaller than
+    `min_size_factor` of the grid cell merged into a neighbour. On a KITTI frame it takes about half of
+    scikit-image's `slic` at the same settings, with boundary recall and undersegmentation error as good
+    or better on simulated ground truth (tests/test_perception_image.py). It is deterministic and
+    single-threaded-fast, so results do not depend on the thread count.
     """
     image = np.asarray(image)
     if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8:
@@ -18,8 +22,15 @@ def slic_superpixels(image, n_segments=1600, compactness=20.0, sigma=1.0, min_si
         raise ValueError(f"n_segments must be ≥ 1, got {n_segments}")
     if compactness <= 0:
         raise ValueError(f"compactness must be > 0, got {compactness}")
-    segments = slic(image, n_segments=int(n_segments), compactness=float(compactness), sigma=sigma,
-                    min_size_factor=min_size_factor, max_num_iter=max_num_iter, start_label=0)
+    height, width = image.shape[:2]
+    step = max(1, int(round(np.sqrt(height * width / int(n_segments)))))
+    smooth = cv2.GaussianBlur(image, (0, 0), sigma) if sigma > 0 else image
+    lab = cv2.cvtColor(np.ascontiguousarray(smooth), cv2.COLOR_RGB2Lab)
+    slic = cv2.ximgproc.createSuperpixelSLIC(lab, algorithm=cv2.ximgproc.SLIC, region_size=step,
+                                             ruler=float(compactness))
+    slic.iterate(int(max_num_iter))
+    slic.enforceLabelConnectivity(int(round(100 * min_size_factor)))
+    segments = slic.getLabels()
     _, contiguous = np.unique(segments, return_inverse=True)
     contiguous = contiguous.reshape(segments.shape).astype(np.int32)
     return contiguous, int(contiguous.max()) + 1
@@ -61,3 +72,37 @@ def superpixel_majority(values, superpixels, m, n_values, ignore=None):
     majority[top == 0] = -1
     share = top / np.maximum(superpixel_sizes(superpixels, m), 1)
     return majority, share
+
+
+def boundary_map(labels):
+    """Pixels whose label differs from the pixel right of or below them (H×W bool)."""
+    labels = np.asarray(labels)
+    edge = np.zeros(labels.shape, bool)
+    right = labels[:, 1:] != labels[:, :-1]
+    down = labels[1:] != labels[:-1]
+    edge[:, :-1] |= right
+    edge[:, 1:] |= right
+    edge[:-1] |= down
+    edge[1:] |= down
+    return edge
+
+
+def superpixel_quality(superpixels, truth, tolerance=2, ignore=255):
+    """(boundary recall, undersegmentation error) of a superpixel map against a ground-truth label image.
+
+    Boundary recall: share of ground-truth boundary pixels within `tolerance` px of a superpixel boundary.
+    Undersegmentation error (Neubert & Protzel 2012): Σ over superpixels of min(pixels inside, pixels
+    outside) of each ground-truth region it overlaps, over all labelled pixels. Pixels equal to `ignore`
+    are left out of both.
+    """
+    superpixels, truth = np.asarray(superpixels), np.asarray(truth)
+    labelled = truth != ignore
+    truth_edge = boundary_map(truth) & labelled
+    kernel = np.ones((2 * tolerance + 1, 2 * tolerance + 1), np.uint8)
+    near = cv2.dilate(boundary_map(superpixels).astype(np.uint8), kernel).astype(bool)
+    recall = float((truth_edge & near).sum() / max(1, truth_edge.sum()))
+    m, n_labels = int(superpixels.max()) + 1, int(truth[labelled].max(initial=0)) + 1
+    overlap = np.bincount(superpixels[labelled].astype(np.int64) * n_labels + truth[labelled],
+                          minlength=m * n_labels).reshape(m, n_labels)
+    leak = np.minimum(overlap, overlap.sum(axis=1, keepdims=True) - overlap)
+    return recall, float(leak[overlap > 0].sum() / max(1, labelled.sum()))
