@@ -1,11 +1,14 @@
-"""Per-frame preparation time split by stage (SLIC, features, classifiers, graph, laser, references) and the
-frame rate with several worker processes, at full resolution.
+"""Per-frame preparation time split by stage (SLIC, features, classifiers, graph, laser, references), against
+scikit-image's SLIC alone on the same frames in the same run, and the frame rate with several worker
+processes, at full resolution.
 
     nice -n 10 .venv/bin/python benchmarks/bench_prepare.py                        # the real KITTI object frames
     nice -n 10 .venv/bin/python benchmarks/bench_prepare.py --source DRIVE --frames 10   # e.g. a `cqp-env synth` drive
 
-Stage times come from FrameProblem.meta["timings"] of in-process runs after one warm-up frame (open3d and
-torch initialise on first use). The frame rate is measured with warm worker processes, each preparing
+Stage times come from FrameProblem.meta["timings"] of in-process runs after one warm-up frame (torch
+initialises on first use); each frame is also segmented by `skimage.segmentation.slic` (n_segments=1600,
+compactness=20, default threads: scikit-image is a test dependency), alternating with the preparation so
+that both see the same load. The frame rate is measured with warm worker processes, each preparing
 its share of the frames (repeated `--repeat` times). `--untrained` times with randomly initialised models
 of the shipped architecture when the shipped model files are absent (the cost does not depend on the weights).
 """
@@ -77,13 +80,18 @@ def main():
         plda, fcn = untrained_models(Path(scratch.name))
     models, settings = PerceptionModels.load(plda, fcn), PerceptionSettings()
 
+    from skimage.segmentation import slic
+
     prepare_frame(source.frame(0), settings, models)  # warm-up
-    rows = []
+    rows, reference = [], []
     for i in tqdm(range(n), desc="stage timing", unit="frame"):
         frame = source.frame(i)
+        start = time.perf_counter()
+        slic(frame.image, n_segments=1600, compactness=20.0, start_label=0)
+        reference.append(time.perf_counter() - start)
         problem = prepare_frame(frame, settings, models)
         rows.append([problem.meta["timings"][s] for s in STAGES])
-    rows = np.array(rows)
+    rows, reference = np.array(rows), np.array(reference)
     total = rows.sum(1)
     print(f"source {source.identity}: {n} frames, image {frame.image.shape[1]}×{frame.image.shape[0]}, "
           f"~{len(frame.points)} points, m ≈ {problem.m}")
@@ -91,7 +99,9 @@ def main():
     for name, column in zip(STAGES, rows.T):
         print(f"{name:<12}{column.mean():>9.3f}{np.median(column):>10.3f}{column.sum() / total.sum():>8.1%}")
     print(f"{'total':<12}{total.mean():>9.3f}{np.median(total):>10.3f}")
-    print(f"whole preparation / SLIC alone = {total.sum() / rows[:, 0].sum():.2f} (target ≤ 2)")
+    print(f"{'skimage SLIC':<12}{reference.mean():>9.3f}{np.median(reference):>10.3f}   (reference, same frames, same run)")
+    print(f"whole preparation / scikit-image SLIC alone = {total.sum() / reference.sum():.2f} (target ≤ 1); "
+          f"/ our SLIC stage = {total.sum() / rows[:, 0].sum():.2f}")
 
     positions = [i for _ in range(args.repeat) for i in range(n)]
     with ProcessPoolExecutor(args.workers, initializer=_start, initargs=(args.source, plda, fcn)) as pool:

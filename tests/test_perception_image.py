@@ -8,7 +8,7 @@ from scipy.spatial.distance import pdist, squareform
 
 from cqp_env.classes import N_CLASSES, PEDESTRIAN, UNLABELLED, VEHICLE
 from cqp_env.perception.features import FEATURE_LAYOUT, N_BINS, N_FEATURES, superpixel_features
-from cqp_env.perception.fcn import ForegroundFCN, TorchvisionFCN, superpixel_vote
+from cqp_env.perception.fcn import ForegroundFCN, TorchvisionFCN, channel_argmax, superpixel_vote
 from cqp_env.perception.graph import bhattacharyya, build_graph, dissimilarity, neighbour_edges, neighbour_threshold
 from cqp_env.perception.plda import PLDA
 from cqp_env.perception.superpixels import (slic_superpixels, superpixel_centroids, superpixel_majority,
@@ -384,6 +384,17 @@ def test_per_frame_results_are_cached_by_source_identity(tmp_path):
     assert first == again == [0, 10, 20] and source.rendered == [0, 1, 2]  # the re-run renders nothing
     other = [int(r["value"]) for r in per_frame_cached(FrameSelection([source]), compute, "t", {"k": 1}, tmp_path, False)]
     assert other == first and source.rendered == [0, 1, 2, 0, 1, 2]  # new settings, new cache entries
+
+
+def test_channel_argmax_matches_numpy_and_torch_with_ties():
+    import torch
+
+    scores = np.random.default_rng(0).standard_normal((3, 40, 50)).astype(np.float32)
+    scores[1, :10] = scores[0, :10]  # two-way ties
+    scores[2, 5:20] = np.maximum(scores[0, 5:20], scores[1, 5:20])  # three-way ties and 2 ≥ the others
+    expected = scores.argmax(axis=0)
+    assert np.array_equal(channel_argmax(scores), expected)
+    assert np.array_equal(torch.from_numpy(scores).argmax(dim=0).numpy(), expected)
 
 
 def test_superpixel_vote_hand_example():

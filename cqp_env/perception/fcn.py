@@ -125,7 +125,7 @@ class ForegroundFCN:
 
     def predict(self, image):
         """Per-pixel foreground class: −1 none, 0 pedestrian/cyclist, 5 vehicle (H×W int8)."""
-        return OUTPUT_CLASSES[self.logits(image).argmax(dim=0).numpy()]
+        return OUTPUT_CLASSES[channel_argmax(self.logits(image).numpy())]
 
     def save(self, path) -> Path:
         """Write weights and settings as a pickle-free `.npz`, atomically."""
@@ -189,6 +189,19 @@ class TorchvisionFCN:
         logits = self.net(image_tensor(downscale(image, self.scale)))["out"]
         logits = F.interpolate(logits, size=image.shape[:2], mode="bilinear", align_corners=False)
         return self.lookup[logits[0].argmax(dim=0).numpy()]
+
+
+def channel_argmax(scores):
+    """argmax over the first axis of C×H×W scores, ties to the lower channel, as numpy/torch argmax.
+
+    Channel by channel comparisons: a 3×375×1242 map takes ~3 ms, where torch's argmax(dim=0), a strided
+    reduction, took ~65 ms."""
+    best, index = scores[0].copy(), np.zeros(scores.shape[1:], np.intp)
+    for channel in range(1, len(scores)):
+        higher = scores[channel] > best
+        index[higher] = channel
+        np.maximum(best, scores[channel], out=best)
+    return index
 
 
 def superpixel_vote(foreground, superpixels, m, min_share=0.5):

@@ -25,6 +25,11 @@ N_LOCATION_BINS = 25
 BOX = 15
 MAGNITUDE_MAX = 128.0  # Sobel magnitude (/8-scaled, i.e. intensity steps per pixel) mapped to the last bin
 
+SQUARES = np.arange(256, dtype=np.float64) ** 2
+# 8-bit OpenCV HSV value -> channel·N_BINS + bin (H in 0..179, S and V in 0..255)
+HSV_CODES = [(np.arange(256) * N_BINS // extent + channel * N_BINS).astype(np.int32)
+             for channel, extent in enumerate((180, 256, 256))]
+
 FEATURE_LAYOUT = {
     "grad_magnitude": slice(0, 150),
     "grad_orientation": slice(150, 300),
@@ -59,12 +64,13 @@ def box_pixel_indices(centroids, shape, box=BOX):
 
 
 def _box_histograms(bin_index, weights, boxes, n_bins):
-    """Histograms (m × channels·n_bins) of per-pixel bins over each box; bin_index, weights are P×C."""
+    """Histograms (m × channels·n_bins) of per-pixel bins over each box; bin_index (small ints), weights are P×C."""
     m = len(boxes)
     n_channels = bin_index.shape[1]
-    bins = bin_index[boxes]  # m × box² × C
-    rows = np.arange(m)[:, None, None] * (n_channels * n_bins) + np.arange(n_channels)[None, None, :] * n_bins
-    hist = np.bincount((rows + bins).ravel(), weights=None if weights is None else weights[boxes].ravel(),
+    # one code per pixel and channel, channel·n_bins + bin, gathered as int32 (a quarter of int64's traffic)
+    codes = (bin_index + np.arange(n_channels, dtype=np.int32) * n_bins).astype(np.int32)
+    rows = np.arange(m, dtype=np.int32)[:, None, None] * (n_channels * n_bins)
+    hist = np.bincount((codes[boxes] + rows).ravel(), weights=None if weights is None else weights[boxes].ravel(),
                        minlength=m * n_channels * n_bins)
     return hist.reshape(m, n_channels, n_bins)
 
@@ -73,8 +79,8 @@ def texture_features(image, centroids):
     """Gradient-magnitude and orientation histograms over the 15×15 box at each centroid (m×150 each)."""
     magnitude, orientation = rgb_gradients(image)
     flat_magnitude = magnitude.reshape(-1, 3)
-    magnitude_bin = np.minimum((flat_magnitude * (N_BINS / MAGNITUDE_MAX)).astype(np.int64), N_BINS - 1)
-    orientation_bin = np.floor(orientation.reshape(-1, 3) * (N_BINS / np.pi) + 0.5).astype(np.int64) % N_BINS
+    magnitude_bin = np.minimum((flat_magnitude * (N_BINS / MAGNITUDE_MAX)).astype(np.int32), N_BINS - 1)
+    orientation_bin = np.floor(orientation.reshape(-1, 3) * (N_BINS / np.pi) + 0.5).astype(np.int32) % N_BINS
     boxes = box_pixel_indices(centroids, image.shape[:2])
     mag_hist = _box_histograms(magnitude_bin, None, boxes, N_BINS) / boxes.shape[1]
     ori_hist = _box_histograms(orientation_bin, flat_magnitude, boxes, N_BINS)
@@ -87,14 +93,16 @@ def texture_features(image, centroids):
 def colour_features(image, superpixels, m, size):
     """RGB mean and std (m×3 each, [0, 1] units) and per-channel HSV histograms (m×150) of each superpixel."""
     flat = superpixels.ravel()
-    rgb = image.reshape(-1, 3).astype(np.float64) / 255.0
+    rgb = image.reshape(-1, 3)
     denom = np.maximum(size, 1)[:, None]
-    mean = np.stack([np.bincount(flat, weights=rgb[:, c], minlength=m)[:m] for c in range(3)], axis=1) / denom
-    square = np.stack([np.bincount(flat, weights=rgb[:, c] ** 2, minlength=m)[:m] for c in range(3)], axis=1) / denom
-    std = np.sqrt(np.maximum(square - mean ** 2, 0.0))
-    hsv = cv2.cvtColor(image, cv2.COLOR_RGB2HSV).reshape(-1, 3).astype(np.int64)
-    hsv_bins = hsv * N_BINS // np.array([180, 256, 256])
-    index = flat[:, None] * (3 * N_BINS) + np.arange(3)[None, :] * N_BINS + hsv_bins
+    # sums of the 8-bit values and of their squares are exact in float64; scaled to [0, 1] afterwards
+    sums = np.stack([np.bincount(flat, weights=rgb[:, c], minlength=m)[:m] for c in range(3)], axis=1)
+    squares = np.stack([np.bincount(flat, weights=SQUARES[rgb[:, c]], minlength=m)[:m] for c in range(3)], axis=1)
+    mean = sums / (255.0 * denom)
+    std = np.sqrt(np.maximum(squares / (255.0 ** 2 * denom) - mean ** 2, 0.0))
+    hsv = cv2.cvtColor(image, cv2.COLOR_RGB2HSV).reshape(-1, 3)
+    codes = np.column_stack([HSV_CODES[c][hsv[:, c]] for c in range(3)])  # channel·N_BINS + bin, per pixel
+    index = flat.astype(np.int32)[:, None] * (3 * N_BINS) + codes
     hist = np.bincount(index.ravel(), minlength=m * 3 * N_BINS)[:m * 3 * N_BINS].reshape(m, 3 * N_BINS) / denom
     return mean, std, hist
 

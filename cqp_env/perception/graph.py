@@ -14,6 +14,7 @@ from scipy.spatial import cKDTree
 from cqp_env.perception.features import FEATURE_LAYOUT
 
 HSV_CONE_DIAMETER = np.sqrt(5.0)  # θ_c: from (1, 0, 1) to (−1, 0, 0) in the (s cos h, s sin h, v) cone
+HUE_COS, HUE_SIN = np.cos(np.arange(256) * (np.pi / 90.0)), np.sin(np.arange(256) * (np.pi / 90.0))  # 8-bit hue = degrees / 2
 
 
 def neighbour_threshold(centroids, neighbours=10.0):
@@ -54,10 +55,9 @@ def bhattacharyya(a, b):
 
 def hsv_cone_means(image, superpixels, m, size):
     """Mean (s cos h, s sin h, v) of each superpixel, m×3 with s, v in [0, 1]."""
-    hsv = cv2.cvtColor(image, cv2.COLOR_RGB2HSV).reshape(-1, 3).astype(np.float64)
-    hue = hsv[:, 0] * (np.pi / 90.0)  # OpenCV 8-bit hue is degrees / 2
-    saturation, value = hsv[:, 1] / 255.0, hsv[:, 2] / 255.0
-    cone = (saturation * np.cos(hue), saturation * np.sin(hue), value)
+    hsv = cv2.cvtColor(image, cv2.COLOR_RGB2HSV).reshape(-1, 3)
+    saturation = hsv[:, 1] / 255.0
+    cone = (saturation * HUE_COS[hsv[:, 0]], saturation * HUE_SIN[hsv[:, 0]], hsv[:, 2] / 255.0)
     flat = superpixels.ravel()
     denom = np.maximum(size, 1)
     return np.stack([np.bincount(flat, weights=c, minlength=m)[:m] / denom for c in cone], axis=1)

@@ -5,15 +5,15 @@ import cv2
 import numpy as np
 
 
-def slic_superpixels(image, n_segments=1600, compactness=20.0, sigma=1.0, min_size_factor=0.2, max_num_iter=10):
+def slic_superpixels(image, n_segments=1600, compactness=20.0, sigma=1.0, min_size_factor=0.2, max_num_iter=5):
     """Over-segment an RGB image with SLIC; returns (H×W int32 map with contiguous ids 0..m-1, m).
 
     OpenCV's SLIC (ximgproc) on the Gaussian-smoothed (σ = `sigma`) 8-bit Lab image, grid step
     √(HW / n_segments), `compactness` as its ruler, `max_num_iter` iterations, then segments smaller than
-    `min_size_factor` of the grid cell merged into a neighbour. On a KITTI frame it takes about half of
-    scikit-image's `slic` at the same settings, with boundary recall and undersegmentation error as good
-    or better on simulated ground truth (tests/test_perception_image.py). It is deterministic and
-    single-threaded-fast, so results do not depend on the thread count.
+    `min_size_factor` of the grid cell merged into a neighbour. Five iterations take ~0.1 s on a KITTI
+    frame, under a third of scikit-image's `slic` at 10, with better boundary recall and undersegmentation
+    error than scikit-image's on simulated ground truth (tests/test_perception_image.py; 10 iterations gain
+    under 1 point of either). It is deterministic, whatever the thread count.
     """
     image = np.asarray(image)
     if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8:
