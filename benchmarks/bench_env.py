@@ -36,7 +36,8 @@ def thesis_scenario(frames, m=1600, B=10, gradient="autodiff", reward="after"):
 
 def step_rate(gradient, steps, warmup_frames=10, reward="after"):
     """Steps/s (wall and CPU) and per-step seconds of gradient and reward, after the window has filled (B = 10)."""
-    env = SegmentationStream(thesis_scenario(warmup_frames + steps // 10 + 3, gradient=gradient, reward=reward))
+    env = SegmentationStream(thesis_scenario(warmup_frames + steps // 10 + 3, gradient=gradient, reward=reward),
+                             record_timing=True)
     obs, _ = env.reset(seed=0)
     learner = learners.make("adagrad")
     learner.reset(obs["theta"])

@@ -19,14 +19,16 @@ ValueError. Θ is kept within ±theta_limit by clipping (`info["theta_clipped"]`
 |---|---|---|
 | `theta` | Box(±theta_limit, (21,)) | Θ before this step's update |
 | `grad` | Box((21,)) | ∇Θ of the loss on the frame served (zeros on the terminal observation) |
-| `loss` | Box(()) | the loss on the frame served |
+| `loss` | Box((1,)) | the loss on the frame served |
 | `window_pos` | Discrete(B) | position of this step in its window |
 | `window_end` | Discrete(2) | 1 on the last step of a window (window-level decisions, e.g. ADAGRAD resets) |
 | `switch` | Discrete(2) | 1 on the first step of the window whose new frame w starts a new scenario segment |
 | `after_switch` | Discrete(2) | 1 once the window's new frame w is at or past the first switch |
-| `reference_share` | Box([0,1]) | share of the served frame's superpixels with an agree reference label |
+| `reference_share` | Box([0,1], (1,)) | share of the served frame's superpixels with an agree reference label |
 | `reference_counts` | Box((7,)) | agree reference labels per class on the served frame |
-| `unary_confidence` | Box([0,1]) | mean over superpixels of the largest normalised unary |
+| `unary_confidence` | Box([0,1], (1,)) | mean over superpixels of the largest normalised unary |
+
+Box entries are at least 1-d (scalars have shape (1,)), as RL libraries and `FlattenObservation` expect.
 
 ### Rewards
 Minus the loss on the served frame after the update (one extra forward solve per step); with
@@ -40,19 +42,19 @@ Terminated after the window of the second-to-last frame, when the last frame has
 truncated. An episode with N frames takes Σ_{w<N−1} min(B, w+1) steps.
 
 ### Info
-Every step: `frame` (stream index served), `segment`, `window_frame` (w), `grad_time`, `reward_time`
-(seconds), `action_clipped`, `theta_clipped`. After a window (and at reset, for frame 0): `segmented` =
-True, `eval_frame`, `eval_segment`, `eval_switch`, `eval_after_switch`, `frames_since_switch` (−1 before
-any switch), `segment_time`, and — on frames with ground truth, every `eval_every`-th frame — `accuracy`,
-`macro_f1` and `metrics` (per-class precision/recall/accuracy/F1 and macro averages, cqp_env.metrics;
-undefined ratios are left out).
-Timings are wall-clock, hence not reproducible: `record_timing=False` leaves them out (gymnasium's
-`check_env` compares infos of two identical runs).
+Every step: `frame` (stream index served), `segment`, `window_frame` (w), `action_clipped`,
+`theta_clipped`. After a window (and at reset, for frame 0): `segmented` = True, `eval_frame`,
+`eval_segment`, `eval_switch`, `eval_after_switch`, `frames_since_switch` (−1 before any switch), and — on
+frames with ground truth, every `eval_every`-th frame — `accuracy`, `macro_f1` and `metrics` (per-class
+precision/recall/accuracy/F1 and macro averages, cqp_env.metrics; undefined ratios are left out).
+With `record_timing=True` also the wall-clock seconds `grad_time`, `reward_time` (every step) and
+`segment_time` (after a window). They are off by default because they differ from run to run, and
+gymnasium's `check_env` requires two runs with the same seed and actions to give equal infos.
 
 ### Arguments
 `gymnasium.make("cqp_env/SegmentationStream-v0", scenario=PATH_OR_MAPPING, B=..., gradient="autodiff"|"fd",
 iterations=..., pairwise="constant"|"contrast", loss_weights={...}, eval_every=...,
-max_delta=..., theta_limit=..., reward="after"|"before", cache_dir=..., record_timing=True)`; unset options come from the scenario's `env:` block.
+max_delta=..., theta_limit=..., reward="after"|"before", cache_dir=..., record_timing=False)`; unset options come from the scenario's `env:` block.
 A learner that needs the frame itself reads `env.unwrapped.current_problem` (the FrameProblem served,
 with its superpixel map, groups and reference labels), `env.unwrapped.current_frame` (its image and scan,
 loaded on access; None for random problems) and `env.unwrapped.current_stream_frame` (segment, flags).
@@ -80,7 +82,7 @@ class SegmentationStream(gym.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, scenario, cache_dir=None, record_timing=True, **options):
+    def __init__(self, scenario, cache_dir=None, record_timing=False, **options):
         self.scenario = load_scenario(scenario)
         self.record_timing = bool(record_timing)
         self.options = _options(self.scenario.env, options)
@@ -93,14 +95,14 @@ class SegmentationStream(gym.Env):
         self.observation_space = spaces.Dict({
             "theta": spaces.Box(-o.theta_limit, o.theta_limit, (N_THETA,), np.float64),
             "grad": spaces.Box(-BIG, BIG, (N_THETA,), np.float64),
-            "loss": spaces.Box(-BIG, BIG, (), np.float64),
+            "loss": spaces.Box(-BIG, BIG, (1,), np.float64),
             "window_pos": spaces.Discrete(o.B),
             "window_end": spaces.Discrete(2),
             "switch": spaces.Discrete(2),
             "after_switch": spaces.Discrete(2),
-            "reference_share": spaces.Box(0.0, 1.0, (), np.float64),
+            "reference_share": spaces.Box(0.0, 1.0, (1,), np.float64),
             "reference_counts": spaces.Box(0.0, BIG, (N_CLASSES,), np.float64),
-            "unary_confidence": spaces.Box(0.0, 1.0, (), np.float64),
+            "unary_confidence": spaces.Box(0.0, 1.0, (1,), np.float64),
         })
         if self.scenario.frames < 2:
             raise ValueError(f"scenario {self.scenario.name!r} has {self.scenario.frames} frame; at least 2 are needed")
@@ -232,14 +234,14 @@ class SegmentationStream(gym.Env):
         return {
             "theta": self.theta.copy(),
             "grad": np.asarray(grad, dtype=np.float64).copy(),
-            "loss": np.array(float(loss)),
+            "loss": np.array([float(loss)]),
             "window_pos": np.int64(min(self.position, len(self.order) - 1)),
             "window_end": np.int64(self.position >= len(self.order) - 1),
             "switch": np.int64(window_frame.switch and self.position == 0),
             "after_switch": np.int64(window_frame.after_switch),
-            "reference_share": np.array(summary["reference_share"]),
+            "reference_share": np.array([summary["reference_share"]]),
             "reference_counts": summary["reference_counts"].copy(),
-            "unary_confidence": np.array(summary["unary_confidence"]),
+            "unary_confidence": np.array([summary["unary_confidence"]]),
         }
 
     def _segment(self, frame):

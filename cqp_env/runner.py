@@ -85,7 +85,7 @@ def run_one(scenario, learner: str, seed: int, out_dir, env_options=None, cache_
     spec = load_scenario(scenario)
     if cache_dir is None:
         cache_dir = Path(out_dir) / ".cache"
-    env = SegmentationStream(spec, cache_dir=cache_dir, **dict(task.env_options))
+    env = SegmentationStream(spec, cache_dir=cache_dir, record_timing=True, **dict(task.env_options))
     agent = learners.make_from_spec(learner)
     started = time.perf_counter()
     rows, steps = run_episode(env, agent, seed, progress, position, f"{spec.name} {learner} s{seed}")
@@ -106,7 +106,10 @@ def run_one(scenario, learner: str, seed: int, out_dir, env_options=None, cache_
 
 
 def run_episode(env, agent, seed, progress=False, position=0, label=""):
-    """Run one learner through one episode of `env`; returns the per-segmented-frame result rows and the step count."""
+    """Run one learner through one episode of `env`; returns the per-segmented-frame result rows and the step count.
+
+    The rows' timing columns are NaN unless the env was made with record_timing=True.
+    """
     obs, info = env.reset(seed=int(seed))
     agent.reset(obs["theta"])
     rows, losses, grad_times = [], [], []
@@ -115,10 +118,10 @@ def run_episode(env, agent, seed, progress=False, position=0, label=""):
     with tqdm(total=env.n_steps, desc=label, unit="step", disable=not progress, position=position,
               leave=position == 0, dynamic_ncols=True) as bar:
         while True:
-            losses.append(float(obs["loss"]))
+            losses.append(float(obs["loss"][0]))
             delta = agent.step(obs)
             obs, _, terminated, truncated, info = env.step(delta)
-            grad_times.append(info["grad_time"])
+            grad_times.append(info.get("grad_time", float("nan")))
             steps += 1
             bar.update()
             if info.get("segmented"):
@@ -131,7 +134,8 @@ def run_episode(env, agent, seed, progress=False, position=0, label=""):
 def _row(info, env, agent, losses, grad_times) -> dict:
     row = {"frame": info["eval_frame"], "segment": info["eval_segment"], "switch": int(info["eval_switch"]),
            "after_switch": int(info["eval_after_switch"]), "frames_since_switch": info["frames_since_switch"],
-           "loss": float(np.mean(losses)) if losses else float("nan"), "segment_time": info["segment_time"],
+           "loss": float(np.mean(losses)) if losses else float("nan"),
+           "segment_time": info.get("segment_time", float("nan")),
            "grad_time": float(np.mean(grad_times)) if grad_times else float("nan"),
            "learner_resets": int(agent.state.get("resets", 0)) if isinstance(getattr(agent, "state", None), dict) else 0}
     row.update(info.get("metrics", {}))

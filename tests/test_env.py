@@ -30,12 +30,12 @@ def rollout(env, learner, seed):
 
 
 def test_gymnasium_env_checker_passes():
-    env = gym.make("cqp_env/SegmentationStream-v0", scenario=scenario(), record_timing=False)
+    env = gym.make("cqp_env/SegmentationStream-v0", scenario=scenario())
     check_env(env.unwrapped, skip_render_check=True)
 
 
 def test_same_seed_and_learner_give_identical_trajectories_and_other_seeds_differ():
-    env = SegmentationStream(scenario(), record_timing=False)
+    env = SegmentationStream(scenario())
     first = rollout(env, learners.make("adagrad"), seed=7)
     second = rollout(env, learners.make("adagrad"), seed=7)
     other = rollout(env, learners.make("adagrad"), seed=8)
@@ -48,7 +48,7 @@ def test_same_seed_and_learner_give_identical_trajectories_and_other_seeds_diffe
 
 
 def test_windows_follow_algorithm_6():
-    env = SegmentationStream(scenario(frames=(4, 3), B=3), record_timing=False)
+    env = SegmentationStream(scenario(frames=(4, 3), B=3))
     trace = rollout(env, learners.make("frozen"), seed=0)
     n = 7
     assert env.n_steps == sum(min(3, w + 1) for w in range(n - 1))
@@ -77,7 +77,7 @@ def test_prequential_frame_is_segmented_with_theta_learned_before_it():
     from cqp_env.crf import solve
     from cqp_env.metrics import frame_metrics
 
-    env = SegmentationStream(scenario(frames=(3, 3)), record_timing=False)
+    env = SegmentationStream(scenario(frames=(3, 3)))
     obs, info = env.reset(seed=3)
     learner = learners.make("adagrad", lr=0.2)
     learner.reset(obs["theta"])
@@ -94,32 +94,32 @@ def test_prequential_frame_is_segmented_with_theta_learned_before_it():
 def test_reward_is_minus_the_loss_after_the_update():
     from cqp_env.crf import loss
 
-    env = SegmentationStream(scenario(), record_timing=False)
+    env = SegmentationStream(scenario())
     obs, _ = env.reset(seed=0)
     problem = env.unwrapped.current_problem
     action = np.full(21, -0.05)
     _, reward, _, _, _ = env.step(action)
     assert reward == pytest.approx(-loss([problem], obs["theta"] + action, iterations=15))
-    cheap = SegmentationStream(scenario(reward="before"), record_timing=False)
+    cheap = SegmentationStream(scenario(reward="before"))
     obs, _ = cheap.reset(seed=0)
     _, reward, _, _, _ = cheap.step(action)
-    assert reward == -float(obs["loss"])
+    assert reward == -obs["loss"][0]
 
 
 def test_current_problem_accessor_and_observation_summaries():
-    env = SegmentationStream(scenario(), record_timing=False)
+    env = SegmentationStream(scenario())
     obs, info = env.reset(seed=0)
     problem = env.current_problem
     assert problem is env.current_stream_frame.problem and problem.m == 120
     assert info["frame"] == env.current_stream_frame.index
     agree = problem.agree[problem.agree >= 0]
     np.testing.assert_array_equal(obs["reference_counts"], np.bincount(agree, minlength=7))
-    assert obs["reference_share"] == pytest.approx(len(agree) / problem.m)
+    assert obs["reference_share"][0] == pytest.approx(len(agree) / problem.m)
     assert env.observation_space.contains(obs)
 
 
 def test_bad_actions_and_options_raise_clear_errors():
-    env = SegmentationStream(scenario(), record_timing=False)
+    env = SegmentationStream(scenario())
     with pytest.raises(RuntimeError, match="call reset"):
         env.step(np.zeros(21))
     env.reset(seed=0)
@@ -142,7 +142,7 @@ def test_bad_actions_and_options_raise_clear_errors():
 
 
 def test_theta_is_clipped_to_its_limit():
-    env = SegmentationStream(scenario(), record_timing=False, theta_limit=1.5, max_delta=1.0)
+    env = SegmentationStream(scenario(), theta_limit=1.5, max_delta=1.0)
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.full(21, 0.9))
     assert info["theta_clipped"] and np.all(env.theta == 1.5)
@@ -150,12 +150,11 @@ def test_theta_is_clipped_to_its_limit():
 
 @pytest.mark.parametrize("vector", [gym.vector.SyncVectorEnv, gym.vector.AsyncVectorEnv])
 def test_vector_envs_match_single_envs(vector):
-    make = lambda: gym.make("cqp_env/SegmentationStream-v0", scenario=scenario(frames=(3, 2), m=80),  # noqa: E731
-                            record_timing=False)
+    make = lambda: gym.make("cqp_env/SegmentationStream-v0", scenario=scenario(frames=(3, 2), m=80))  # noqa: E731
     envs = vector([make, make])
     try:
         obs, infos = envs.reset(seed=[11, 12])
-        singles = [SegmentationStream(scenario(frames=(3, 2), m=80), record_timing=False) for _ in range(2)]
+        singles = [SegmentationStream(scenario(frames=(3, 2), m=80)) for _ in range(2)]
         single_obs = [e.reset(seed=s)[0] for e, s in zip(singles, (11, 12))]
         rng = np.random.default_rng(0)
         for _ in range(4):
@@ -172,7 +171,7 @@ def test_vector_envs_match_single_envs(vector):
 
 
 def test_eval_every_scores_only_every_kth_frame():
-    env = SegmentationStream(scenario(frames=(3, 3), eval_every=2), record_timing=False)
+    env = SegmentationStream(scenario(frames=(3, 3), eval_every=2))
     trace = rollout(env, learners.make("frozen"), seed=0)
     scored = [i["eval_frame"] for _, _, i in trace if i.get("segmented") and "accuracy" in i]
     unscored = [i["eval_frame"] for _, _, i in trace if i.get("segmented") and "accuracy" not in i]

@@ -30,7 +30,7 @@ def test_env_runs_on_real_kitti_frames(tmp_path):
     scenario = {"name": "kitti_object", "env": {"B": 2},
                 "segments": [{"name": "kitti", "source": f"kitti:{KITTI_OBJECT}", "stand_in": "synthetic:urban-traffic",
                               "frames": 3}]}
-    env = SegmentationStream(scenario, cache_dir=tmp_path / "cache", record_timing=False)
+    env = SegmentationStream(scenario, cache_dir=tmp_path / "cache")
     obs, info = env.reset(seed=0)
     assert env.stream.substitutions == []  # the real data was used
     problem = env.current_problem
@@ -65,7 +65,7 @@ def test_absent_drive_runs_on_its_simulated_stand_in(tmp_path):
     # the frames it prepared are now a prepared: source of their own, read back unchanged
     prepared = {"name": "again", "env": {"B": 1},
                 "segments": [{"name": "p", "source": f"prepared:{tmp_path / 'out' / '.cache' / 'prepared'}", "frames": 2}]}
-    env = SegmentationStream(prepared, record_timing=False)
+    env = SegmentationStream(prepared)
     obs, info = env.reset(seed=0)
     frames = read_csv(tmp_path / "out" / "standin" / "frozen__seed0.csv")
     assert info["accuracy"] == pytest.approx(frames["accuracy"][0])
@@ -81,7 +81,7 @@ def test_drives_with_label_images_are_scored_on_pixels(tmp_path):
     drive = write_synthetic_drive("residential", tmp_path / "raw", frames=2, seed=2, progress=False)
     scenario = {"name": "written", "env": {"B": 1},
                 "segments": [{"name": "d", "source": f"kitti:{drive}", "stand_in": "synthetic:residential", "frames": 2}]}
-    env = SegmentationStream(scenario, cache_dir=tmp_path / "cache", record_timing=False)
+    env = SegmentationStream(scenario, cache_dir=tmp_path / "cache")
     _, info = env.reset(seed=0)
     assert env.stream.substitutions == []
     served = env.stream.frame(0)

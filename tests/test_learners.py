@@ -192,6 +192,29 @@ def test_load_state_dict_rejects_other_learner_or_hyperparameters():
         learners.make("adagrad", lr=0.2).load_state_dict(opt.state_dict())
 
 
+@pytest.mark.parametrize("spec", ALL_SPECS + ["drift-reset:signal=unary_confidence"])
+def test_scalar_entries_as_floats_or_as_the_envs_shape_1_arrays_give_the_same_steps(spec):
+    """The env hands `loss`, `unary_confidence` as shape-(1,) arrays and flags as numpy ints; plain
+    Python scalars must give the very same updates."""
+    grads = noisy_grads(4, 30)
+    trajectories = []
+    for as_array in (False, True):
+        opt = learners.make_from_spec(spec)
+        opt.reset(np.ones(DIM))
+        theta = np.ones(DIM)
+        for t, grad in enumerate(grads):
+            loss, confidence = float(np.sum(grad ** 2)) * (1 + (t > 20)), 0.5 + 0.3 * (t > 20)
+            flags = {"window_end": t % 5 == 4, "switch": t == 21, "after_switch": t > 20}
+            if as_array:
+                loss, confidence = np.array([loss]), np.array([confidence])
+                flags = {key: np.int64(value) for key, value in flags.items()}
+            theta = theta + opt.step({"theta": theta, "grad": grad, "loss": loss, "unary_confidence": confidence,
+                                      **flags})
+            trajectories.append(theta)
+    first, second = np.split(np.array(trajectories), 2)
+    np.testing.assert_array_equal(first, second)
+
+
 # ---------------------------------------------------------------- the reset rule (Algorithm 6, line 14)
 def reset_run(deltas_wanted, window_end, delta=0.01, v=3):
     """Drive adagrad-reset with hand-built gradients so each step's |ΔΘ| is known; return reset steps."""

@@ -26,14 +26,19 @@ _ONES = np.ones(N_CLASSES)
 
 @dataclass(frozen=True)
 class Coefficients:
-    """Θ applied to a reduction: weighted unaries ρ, the [A; B] stack, and the per-node shifts of q and of ρ."""
+    """Θ applied to a reduction: weighted unaries ρ, the [A; B] stack, and the per-node shifts of q and of ρ.
+
+    Built once per (problem, Θ); the solver, the loss and its reverse pass all read Θ through it."""
 
     rho: np.ndarray         # (w, 7) θ^unary ⊙ Zᵀψ
-    pair: np.ndarray        # Reduction.pair_matrix(Θ), so that q = ρ + c + couple(μ) @ pair
+    pair: np.ndarray        # Reduction.pair_from(A, B), so that q = ρ + c + couple(μ) @ pair
     shift: np.ndarray       # (w,) c_r ≥ 0 making q ≥ 0 on the whole simplex
     init_shift: np.ndarray  # (w,) raises ρ_r to ≥ 0 for the initial point
     rho_shifted: np.ndarray  # (w, 7) ρ + c
     shift_total: float       # Σ_r c_r
+    a: np.ndarray            # (7, 7) A(Θ) = diag(2·on_diag)
+    b: np.ndarray            # (7, 7) B(Θ), off_diag[p] + off_diag[q] off the diagonal
+    lower: np.ndarray | None  # (w, 7) the lower bound of q that c is taken from; None when c = 0 (Θ ≥ 0)
 
 
 @dataclass(frozen=True)
@@ -62,18 +67,18 @@ def coefficients(reduction: Reduction, theta) -> Coefficients:
     """Weighted reduced unaries, the pair matrix and the per-node shifts c_r = max(0, −min_p lower bound of q_rp)."""
     unary_w, a, b = label_matrices(theta)
     rho = reduction.unary * unary_w
-    pair = reduction.pair_matrix(theta)
+    pair = reduction.pair_from(a, b)
     if a.min() >= 0 and b.min() >= 0 and rho.min() >= 0:
         # the thesis's case (Θ ≥ 0): the row minima of A and B are 0, the lower bound is ρ ≥ 0, no shift
         no_shift = np.zeros(len(rho))
         return Coefficients(rho=rho, pair=pair, shift=no_shift, init_shift=no_shift, rho_shifted=rho,
-                            shift_total=0.0)
+                            shift_total=0.0, a=a, b=b, lower=None)
     # Σ_q μ_sq W[p, q] ≥ min_q W[p, q]; A and B have zeros off / on their diagonal, so these minima are ≤ 0.
     lower = rho + reduction.same_rows[:, None] * a.min(axis=1) + reduction.diff_rows[:, None] * b.min(axis=1)
     shift = np.maximum(0.0, -lower.min(axis=1))
     init_shift = np.maximum(0.0, -rho.min(axis=1))
     return Coefficients(rho=rho, pair=pair, shift=shift, init_shift=init_shift,
-                        rho_shifted=rho + shift[:, None], shift_total=float(shift.sum()))
+                        rho_shifted=rho + shift[:, None], shift_total=float(shift.sum()), a=a, b=b, lower=lower)
 
 
 def initial_mu(coef: Coefficients):

@@ -25,7 +25,6 @@ import scipy.sparse as sp
 
 from cqp_env.classes import N_CLASSES, N_THETA
 from cqp_env.crf.cqp import Step, check_theta, coefficients, fixed_point_step, initial_mu
-from cqp_env.crf.model import label_matrices
 from cqp_env.crf.problem import FrameProblem
 from cqp_env.crf.reduction import Reduction, reduce_problem
 
@@ -106,7 +105,7 @@ def loss_and_grad(problems, theta, gradient: str = "autodiff", weights: LossWeig
     for problem in problems:
         part, tape = _forward(problem, theta, weights, pairwise, iterations, constrained, keep=True)
         value += part
-        grad += _backward(tape, theta)
+        grad += _backward(tape)
     return float(value), grad
 
 
@@ -205,7 +204,7 @@ def _forward(problem, theta, weights, pairwise, iterations, constrained, keep):
     return float(value), (reduction, coef, steps, grad_mu)
 
 
-def _backward(tape, theta):
+def _backward(tape):
     """Reverse pass of the unrolled fixed-point iteration: dL/dΘ from dL/dμ_K."""
     reduction, coef, steps, grad = tape
     grad_rho = np.zeros_like(coef.rho)
@@ -234,27 +233,24 @@ def _backward(tape, theta):
         if any_stuck:
             grad[stuck] += passed
     grad_shift = grad_rho @ _ONES  # q = ρ + c·1 + …
-    # μ⁰ = (ρ + c⁰) / Σ(ρ + c⁰)
-    raised = coef.rho + coef.init_shift[:, None]
-    total = raised @ _ONES
+    # μ⁰ = (ρ + c⁰) / Σ(ρ + c⁰), the tape's first μ (uniform where Σ = 0, a constant: no gradient there)
+    mu0 = steps[0][0]
+    total = (coef.rho + coef.init_shift[:, None]) @ _ONES
     flat = total <= 0
-    mu0 = raised / np.where(flat, 1.0, total)[:, None]
     grad_raised = (grad - ((grad * mu0) @ _ONES)[:, None]) / np.where(flat, 1.0, total)[:, None]
     grad_raised[flat] = 0.0
     grad_rho += grad_raised
     grad_init_shift = grad_raised @ _ONES
-    return _theta_gradient(reduction, coef, theta, grad_rho, grad_pair, grad_shift, grad_init_shift)
+    return _theta_gradient(reduction, coef, grad_rho, grad_pair, grad_shift, grad_init_shift)
 
 
-def _theta_gradient(reduction, coef, theta, grad_rho, grad_pair, grad_shift, grad_init_shift):
+def _theta_gradient(reduction, coef, grad_rho, grad_pair, grad_shift, grad_init_shift):
     """Chain the gradients of ρ, the pair matrix and the shifts c, c⁰ (piecewise linear in Θ) to Θ."""
     grad_a, grad_b = (g.copy() for g in reduction.pair_gradient(grad_pair))
     grad_rho = grad_rho.copy()
     active = np.flatnonzero(coef.shift > 0)
     if len(active):  # none when Θ ≥ 0 (cqp.coefficients)
-        _, a, b = label_matrices(theta)
-        # c_r = −min_p lower_rp where positive
-        lower = coef.rho + reduction.same_rows[:, None] * a.min(axis=1) + reduction.diff_rows[:, None] * b.min(axis=1)
+        a, b, lower = coef.a, coef.b, coef.lower  # c_r = −min_p lower_rp where positive
         grad_lower = np.zeros_like(lower)
         grad_lower[active, lower[active].argmin(axis=1)] = -grad_shift[active]
         grad_rho += grad_lower

@@ -42,6 +42,11 @@ class Reduction:
         """Number of reduced nodes."""
         return len(self.unary)
 
+    @property
+    def rows_per_node(self) -> int:
+        """Rows of `coupling` per reduced node: 1 (S) or 2 (S_r, D_r)."""
+        return 1 if self.ratio is not None else 2
+
     def couple(self, x):
         """One sparse product: Sx, or [Sx | Dx] side by side; times pair_matrix(Θ) it is SxA + DxB."""
         product = self.coupling @ x
@@ -49,7 +54,10 @@ class Reduction:
 
     def pair_matrix(self, theta):
         """A + ratio·B (7×7), or the 14×7 stack [A; B], matching couple()."""
-        _, a, b = label_matrices(theta)
+        return self.pair_from(*label_matrices(theta)[1:])
+
+    def pair_from(self, a, b):
+        """pair_matrix from the label matrices A and B themselves."""
         return a + self.ratio * b if self.ratio is not None else np.vstack([a, b])
 
     def pair_gradient(self, grad):
