@@ -127,7 +127,8 @@ class Clutter:
 
 @dataclass(frozen=True)
 class Lighting:
-    """Sun and sky: direction, strength, ambient light, cloud cover, white balance, exposure and haze."""
+    """Sun and sky: direction, strength, ambient light, cloud cover, white balance, exposure, haze, and
+    how wet the street surfaces are."""
 
     sun_elevation_deg: Range = _knob(25.0, 55.0)
     sun_azimuth_deg: Range = _knob(0.0, 360.0)
@@ -138,6 +139,7 @@ class Lighting:
     blue_gain: Range = _knob(0.97, 1.03)
     exposure: Range = _knob(0.9, 1.1)
     visibility: Range = _knob(600.0, 1500.0)   # metres at which haze covers 63 % of the colour
+    wet_road: Range = _share(0.0)               # 0 dry … 1 wet: a darker, mirror-like street, weaker laser echoes
 
 
 @dataclass(frozen=True)
@@ -152,13 +154,16 @@ class Camera:
 
 @dataclass(frozen=True)
 class Lidar:
-    """Scanner effects: range noise (m), random dropouts, the weak-return threshold, and whether each
-    firing is made from where the car is at that instant of the 0.1 s sweep (as in KITTI's raw scans)."""
+    """Scanner effects: range noise (m), random dropouts, the weak-return threshold, the maximum range (m),
+    the share of the 64 lasers (rings) that give no returns at all, and whether each firing is made from
+    where the car is at that instant of the 0.1 s sweep (as in KITTI's raw scans)."""
 
     sweep_motion: bool = True
     range_noise: Range = _knob(0.02)
     dropout: Range = _share(0.02)
     weak_return: Range = _knob(0.004)
+    max_range: Range = _knob(120.0)
+    ring_dropout: Range = _share(0.0)
 
 
 SECTIONS = {"drive": Drive, "street": Street, "buildings": Buildings, "vegetation": Vegetation,

@@ -12,7 +12,6 @@ from .streams import stream
 
 IMAGE_WIDTH, IMAGE_HEIGHT = 1242, 375
 VELODYNE_HEIGHT = 1.73        # metres above the road
-LIDAR_MAX_RANGE = 120.0
 LIDAR_MIN_RANGE = 2.5         # returns off the ego vehicle's own roof are discarded, as in KITTI
 N_BEAMS = 64
 SWEEP_RATE = 10.0             # revolutions per second
@@ -91,14 +90,20 @@ def sweep_times(horizontal_resolution_deg: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class LaserModel:
-    """What makes a return: random dropouts, glass letting the beam through, weak echoes at grazing
-    incidence and long range; and the range noise (m) of the returns."""
+    """What makes a return: a working laser (ring) and a hit within range (`in_range`), then no random
+    dropout, glass not letting the beam through, an echo not too weak (`returns`); and the range noise (m)."""
 
     range_noise: float
     dropout: float
     weak_return: float
     beam_gain: np.ndarray      # (64,) intensity gain of each laser, as an HDL-64E's uncalibrated beams
+    max_range: float
+    live_rings: np.ndarray     # (64,) bool: False for a laser (ring) that gives no returns
     glass_pass: float = 0.7
+
+    def in_range(self, t, ring):
+        """Which rays (hit distance t, inf for none; ring index) hit within range on a working laser."""
+        return np.isfinite(t) & (t <= self.max_range) & (t >= LIDAR_MIN_RANGE) & self.live_rings[ring]
 
     def returns(self, reflectance, glass, cos_incidence, distance, u):
         """Which hits give a return; `u` is 3×N uniform draws in [0, 1)."""
@@ -107,8 +112,13 @@ class LaserModel:
 
 
 def laser_model(profile: Profile, seed: int) -> LaserModel:
-    """Draw the drive's scanner effects from the profile."""
+    """Draw the drive's scanner effects from the profile; which rings are dead is drawn once per drive."""
     rng = stream(seed, "light", 2)
     lp = profile.lidar
     gains = np.clip(np.random.default_rng(64).normal(1.0, 0.12, N_BEAMS), 0.7, 1.3).astype(np.float32)
-    return LaserModel(lp.range_noise.draw(rng), min(1.0, lp.dropout.draw(rng)), lp.weak_return.draw(rng), gains)
+    range_noise, dropout = lp.range_noise.draw(rng), min(1.0, lp.dropout.draw(rng))
+    weak_return = lp.weak_return.draw(rng)
+    max_range, dead = lp.max_range.draw(rng), int(round(min(1.0, lp.ring_dropout.draw(rng)) * N_BEAMS))
+    live = np.ones(N_BEAMS, bool)
+    live[stream(seed, "light", 3).permutation(N_BEAMS)[:dead]] = False
+    return LaserModel(range_noise, dropout, weak_return, gains, max_range, live)

@@ -31,6 +31,7 @@ class Light:
     gains: np.ndarray
     exposure: float
     visibility: float
+    wetness: float        # of the street surfaces, 0 dry … 1 wet
 
 
 @dataclass(frozen=True)
@@ -44,7 +45,7 @@ class CameraModel:
 
 
 def lighting(profile: Profile, seed: int) -> Light:
-    """Draw the drive's sun, sky, white balance, exposure and haze."""
+    """Draw the drive's sun, sky, white balance, exposure, haze and road wetness."""
     rng = stream(seed, "light")
     lp = profile.lighting
     elevation = np.radians(lp.sun_elevation_deg.draw(rng))
@@ -61,7 +62,7 @@ def lighting(profile: Profile, seed: int) -> Light:
     f32 = np.float32
     return Light(sun_dir.astype(f32), sun_rgb.astype(f32), ambient.astype(f32), zenith.astype(f32),
                  horizon.astype(f32), overcast, np.array([lp.red_gain.draw(rng), 1.0, lp.blue_gain.draw(rng)], f32),
-                 lp.exposure.draw(rng), lp.visibility.draw(rng))
+                 lp.exposure.draw(rng), lp.visibility.draw(rng), min(1.0, lp.wet_road.draw(rng)))
 
 
 def camera_model(profile: Profile, seed: int) -> CameraModel:

@@ -21,8 +21,8 @@ from .meshes import Mesh, dot3, rotate
 from .motion import FRAME_RATE, RoadUsers, ego_motion
 from .profile import load_profile
 from .route import route
-from .sensors import (IMAGE_HEIGHT, IMAGE_WIDTH, LIDAR_MAX_RANGE, LIDAR_MIN_RANGE, camera_rays, kitti_calibration,
-                      laser_model, lidar_rays, sweep_times)
+from .sensors import (IMAGE_HEIGHT, IMAGE_WIDTH, camera_rays, kitti_calibration, laser_model, lidar_rays,
+                      sweep_times)
 from .shading import camera_model, develop, haze, lighting, motion_blur, radiance, sky
 from .streams import stream
 from .textures import surface
@@ -250,7 +250,7 @@ class SyntheticDrive:
         miss = np.flatnonzero(~np.isfinite(hits.t))
         distance = hits.t.copy()
         distance[miss] = 0.0
-        surf = surface(hits.material, hits.uv, hits.colour, hits.param)
+        surf = surface(hits.material, hits.uv, hits.colour, hits.param, wetness=self.light.wetness)
         position = origin + directions * distance[:, None]
         sun, sky_light = self._visibility(scene, position, hits.normal)
         linear = haze(radiance(surf.albedo, hits.normal, directions, sun, sky_light, surf.gloss, self.light),
@@ -303,8 +303,9 @@ class SyntheticDrive:
         """Laser returns (N×4: x, y, z, reflectance in the Velodyne frame) and their classes, ring-major."""
         rng = stream(self.seed, "noise", index, 1)
         laser = self.laser
-        sel = np.flatnonzero(np.isfinite(hits.t) & (hits.t <= LIDAR_MAX_RANGE) & (hits.t >= LIDAR_MIN_RANGE))
-        surf = surface(hits.material[sel], hits.uv[sel], hits.colour[sel], hits.param[sel], with_albedo=False)
+        sel = np.flatnonzero(laser.in_range(hits.t, ring))
+        surf = surface(hits.material[sel], hits.uv[sel], hits.colour[sel], hits.param[sel], with_albedo=False,
+                       wetness=self.light.wetness)
         cos_inc = np.abs(np.einsum("ij,ij->i", hits.normal[sel], world_dirs[sel]))
         distance = hits.t[sel]
         u = rng.random((3, len(sel)), dtype=np.float32)
