@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 # name -> module of cqp_env.commands providing HELP, configure(parser) and run(args) -> int
@@ -35,6 +36,10 @@ def main(argv=None) -> int:
     """Run one sub-command; bad input (every project error is a ValueError naming file, key and value, or a
     missing file) is reported as its message on stderr with exit status 2, not as a traceback."""
     args = build_parser().parse_args(argv)
+    if getattr(args, "kitti", None):  # --kitti ROOT: for this process and every worker it starts
+        from cqp_env.sources.spec import KITTI_ROOT_VARIABLE  # noqa: PLC0415
+
+        os.environ[KITTI_ROOT_VARIABLE] = os.path.abspath(os.path.expanduser(args.kitti))
     try:
         return int(args._run(args) or 0)
     except (ValueError, FileNotFoundError) as error:

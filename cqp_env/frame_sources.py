@@ -13,31 +13,26 @@ from pathlib import Path
 class FrameSource:
     """The first `frames` CRF problems of one source spec, loaded from the perception cache on access."""
 
-    def __init__(self, spec: str, frames: int, seed: int = 0, cache_dir=None, progress: bool = True):
+    def __init__(self, spec, frames: int, seed: int = 0, cache_dir=None, progress: bool = True):
         from cqp_env.perception.cache import load_prepared, prepare_source  # noqa: PLC0415
-        from cqp_env.sources.spec import open_source  # noqa: PLC0415
+        from cqp_env.sources.spec import SourceSpec, open_source  # noqa: PLC0415
 
-        kind, _, argument = spec.partition(":")
-        self.spec = spec
+        self.spec = spec = SourceSpec.parse(spec)
         self.source_spec = None  # the spec of the underlying frames (None for a prepared folder)
         self._opened = None
-        if kind == "prepared":
-            self._problems = load_prepared(argument)
+        if spec.kind == "prepared":
+            self._problems = load_prepared(spec.folder())
             self.paths = None
             self.source_spec = self._problems.manifest.get("spec")
         else:
-            if kind == "synthetic":  # frames and seed come from the scenario segment, other options from the spec
-                profile, _, query = argument.partition("?")
-                source_spec = f"synthetic:{profile}?frames={int(frames)}&seed={int(seed)}" + (f"&{query}" if query else "")
-            else:
-                source_spec = argument
-            if kind not in ("synthetic", "kitti"):
-                raise ValueError(f"source {spec!r}: kind must be prepared, synthetic or kitti")
             if cache_dir is None:
-                raise ValueError(f"source {spec!r}: a cache folder is needed to prepare frames")
-            self.source_spec = source_spec
+                raise ValueError(f"source {spec}: a cache folder is needed to prepare frames")
+            # frames and seed of the simulated world come from the scenario segment, other options from the spec
+            source_spec = spec.with_options(frames=int(frames), seed=int(seed)) if spec.kind == "synthetic" else spec
+            self.source_spec = str(source_spec)
             frames = min(int(frames), len(open_source(source_spec)))  # a drive may be shorter than asked
-            self.paths = prepare_source(source_spec, Path(cache_dir) / "prepared", frames=frames, progress=progress)
+            self.paths = prepare_source(self.source_spec, Path(cache_dir) / "prepared", frames=frames,
+                                        progress=progress)
             self._problems = None
 
     @property
@@ -58,7 +53,7 @@ class FrameSource:
         """The label image of a KITTI raw drive frame (H×W uint8, 255 = none), or None when it has none."""
         from cqp_env.sources.kitti import RawDrive, read_label_image  # noqa: PLC0415
 
-        if not self.spec.startswith("kitti:") or problem.superpixels is None:
+        if self.spec.kind != "kitti" or problem.superpixels is None:
             return None
         source = self._source()
         if not isinstance(source, RawDrive):

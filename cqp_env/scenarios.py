@@ -3,12 +3,14 @@ abrupt or gradual switches, plus env options, the learners to compare, seeds and
 
 `load_scenario(path_or_mapping)` validates everything up front; every problem is a `ScenarioError`
 naming the file, the line (from YAML node marks), the key path and the bad value. Unknown keys are
-errors, relative paths resolve against the scenario file's folder, and YAML is read with SafeLoader only.
+errors, relative paths (folders, profile files) resolve against the scenario file's folder, and YAML is
+read with SafeLoader only. Sources are `cqp_env.sources.spec.SourceSpec`s, parsed once here.
 
     segments:
       - name: urban                       # segment names must be unique
         problems: {m: 400}                # random_problem knobs (problem-level drift), or
-        # source: prepared:frames/0093    # prepared:<dir> | synthetic:<profile> | kitti:<raw drive dir>
+        # source: kitti:2011_09_26_drive_0093  # kitti:<date>_drive_<id> (under the KITTI root) | kitti:<dir>
+        #   | prepared:<dir> | synthetic:<profile name or profile.yaml>[?resolution=D&shift=dusk:0.5,fog:0.2]
         # stand_in: synthetic:urban-traffic  # required for kitti:, used when the drive is absent
         frames: 40                        # a count, or [start, stop) into the source
         seed: 1                           # simulated drive / random problem seed
@@ -22,24 +24,30 @@ errors, relative paths resolve against the scenario file's folder, and YAML is r
     seeds: [0, 1]
     metrics: [accuracy, macro_f1, recovery]
     recovery_frames: 50                 # frames after a switch the recovery metric averages
+    worlds: fixed                       # fixed (each segment's own seed) | training | calibration | evaluation
+
+Under a range of worlds, run seed k gives segment i the world seed base + 10·k + i (base 1000, 2000, 3000;
+`Scenario.world_seeds`), for frame and problem segments alike, so that run seeds are different worlds.
 """
 from __future__ import annotations
 
 import inspect
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
-from urllib.parse import parse_qsl
 
 import yaml
 
 from cqp_env.metrics import SUMMARY_METRICS
+from cqp_env.sources.spec import KINDS, SourceSpec, SourceSpecError
 
-SOURCE_KINDS = ("prepared", "synthetic", "kitti")
 SEGMENT_KEYS = {"name", "source", "stand_in", "problems", "frames", "seed", "join"}
-TOP_KEYS = {"name", "description", "segments", "env", "learners", "seeds", "metrics", "recovery_frames"}
+TOP_KEYS = {"name", "description", "segments", "env", "learners", "seeds", "metrics", "recovery_frames", "worlds"}
 DEFAULT_LEARNERS = ("frozen", "adagrad", "adagrad-reset")
+WORLD_RANGES = {"training": 1000, "calibration": 2000, "evaluation": 3000}  # DESIGN: three disjoint ranges
+WORLDS = ("fixed", *WORLD_RANGES)
+RANGE_SEGMENTS, RANGE_RUN_SEEDS = 10, 100  # base + 10·k + i stays inside its range of 1000 seeds
 
 
 class ScenarioError(ValueError):
@@ -70,13 +78,13 @@ class Segment:
 
     name: str
     kind: str                 # "problems" | "prepared" | "synthetic" | "kitti"
-    spec: str                 # source spec with resolved path ("" for problems)
+    spec: SourceSpec | None   # source with resolved paths (None for problems)
     start: int
     stop: int
     seed: int
     blend: int = 0            # 0 = abrupt switch, k = gradual over the first k frames
     knobs: dict = field(default_factory=dict)
-    stand_in: str | None = None
+    stand_in: SourceSpec | None = None
 
     @property
     def frames(self) -> int:
@@ -97,11 +105,25 @@ class Scenario:
     recovery_frames: int = 50
     description: str = ""
     path: Path | None = None
+    worlds: str = "fixed"
 
     @property
     def frames(self) -> int:
         """Length of the stream in frames."""
         return sum(s.frames for s in self.segments)
+
+    def world_seeds(self, run_seed=None) -> tuple:
+        """The world seed of each segment for run seed k: its own `seed` under `worlds: fixed`, else
+        base + 10·k + i for segment i (base 1000 training, 2000 calibration, 3000 evaluation)."""
+        if self.worlds == "fixed":
+            return tuple(s.seed for s in self.segments)
+        if len(self.segments) > RANGE_SEGMENTS:
+            raise ValueError(f"scenario {self.name!r}: worlds from a range take at most {RANGE_SEGMENTS} segments, "
+                             f"it has {len(self.segments)}")
+        if run_seed is None or not 0 <= int(run_seed) < RANGE_RUN_SEEDS:
+            raise ValueError(f"scenario {self.name!r} takes its worlds from the {self.worlds} range: it needs a run "
+                             f"seed in 0..{RANGE_RUN_SEEDS - 1}, got {run_seed!r}")
+        return tuple(WORLD_RANGES[self.worlds] + 10 * int(run_seed) + i for i in range(len(self.segments)))
 
     def switch_frames(self) -> list:
         """Stream index of the first frame of every segment after the first (where a switch starts)."""
@@ -197,10 +219,27 @@ def derived_mapping(path, **changes) -> dict:
     data = yaml.safe_load(Path(path).expanduser().read_text())
     for raw, segment in zip(data["segments"], scenario.segments):
         if "source" in raw:
-            raw["source"] = segment.spec
+            raw["source"] = str(segment.spec)
         if segment.stand_in:
-            raw["stand_in"] = segment.stand_in
+            raw["stand_in"] = str(segment.stand_in)
     data.update(changes)
+    return data
+
+
+def fixed_worlds_mapping(path, run_seed: int, worlds: str | None = None) -> dict:
+    """A scenario file as a mapping whose worlds are those run seed k gets under `worlds` (default: the
+    scenario's own), written out as each segment's `seed` with `worlds: fixed`, so that running it needs no
+    run seed to find them. Choosing other worlds than the file's appends `.<worlds>` to the scenario's name,
+    so that results on different worlds never share a folder."""
+    scenario = load_scenario(path)
+    chosen = worlds or scenario.worlds
+    if chosen not in WORLDS:
+        raise ScenarioError(f"{path}: worlds: must be one of {', '.join(WORLDS)} (got {chosen!r})")
+    seeds = replace(scenario, worlds=chosen).world_seeds(run_seed)
+    name = scenario.name if chosen == scenario.worlds else f"{scenario.name}.{chosen}"
+    data = derived_mapping(path, name=name, worlds="fixed")
+    for raw, seed in zip(data["segments"], seeds):
+        raw["seed"] = seed
     return data
 
 
@@ -264,8 +303,22 @@ def _build(data, reader: _Reader, base: Path, path) -> Scenario:
                 reader.fail(("metrics", i), f"unknown metric; choose from {', '.join(SUMMARY_METRICS)}", metric)
     recovery = reader.integer(data["recovery_frames"], ("recovery_frames",), minimum=1) if "recovery_frames" in data else 50
     description = reader.string(data["description"], ("description",)) if "description" in data else ""
+    worlds = _worlds(data.get("worlds", "fixed"), reader, len(segments), seeds)
     return Scenario(name=name, segments=tuple(segments), env=env, learners=learners, seeds=seeds,
-                    metrics=metrics, recovery_frames=recovery, description=description, path=path)
+                    metrics=metrics, recovery_frames=recovery, description=description, path=path, worlds=worlds)
+
+
+def _worlds(value, reader: _Reader, n_segments: int, seeds) -> str:
+    """`worlds:` fixed or a range; a range gives each run seed 10 consecutive world seeds, one per segment."""
+    if value not in WORLDS:
+        reader.fail(("worlds",), f"must be one of {', '.join(WORLDS)}", value)
+    if value != "fixed" and n_segments > RANGE_SEGMENTS:
+        reader.fail(("worlds",), f"worlds from a range take at most {RANGE_SEGMENTS} segments (base + 10·k + i), "
+                    f"this scenario has {n_segments}", value)
+    for i, seed in enumerate(seeds if value != "fixed" else ()):
+        if seed >= RANGE_RUN_SEEDS:
+            reader.fail(("seeds", i), f"run seeds under worlds: {value} must be < {RANGE_RUN_SEEDS}", seed)
+    return value
 
 
 def _segment(raw, path, reader: _Reader, base: Path, previous) -> Segment:
@@ -299,19 +352,18 @@ def _segment(raw, path, reader: _Reader, base: Path, previous) -> Segment:
             _check_blendable(previous, knobs, path, reader)
         return Segment(name, "problems", "", start, stop, seed, blend, knobs)
     spec = _source_spec(raw["source"], path + ("source",), reader, base)
-    kind = spec.split(":", 1)[0]
     stand_in = None
-    if kind == "kitti":
+    if spec.kind == "kitti":
         if "stand_in" not in raw:
             reader.fail(path, "a kitti: source needs a 'stand_in' (synthetic: or prepared:) used when the drive is absent")
         stand_in = _source_spec(raw["stand_in"], path + ("stand_in",), reader, base)
-        if stand_in.startswith("kitti:"):
+        if stand_in.kind == "kitti":
             reader.fail(path + ("stand_in",), "a stand-in must be synthetic: or prepared:", raw["stand_in"])
     elif "stand_in" in raw:
         reader.fail(path + ("stand_in",), "only kitti: sources take a stand-in", raw["stand_in"])
     if blend and previous.kind == "problems":
         reader.fail(path + ("join",), "a frame segment cannot blend from a problems segment", raw["join"])
-    return Segment(name, kind, spec, start, stop, seed, blend, {}, stand_in)
+    return Segment(name, spec.kind, spec, start, stop, seed, blend, {}, stand_in)
 
 
 def _join(value, path, reader: _Reader) -> int:
@@ -323,17 +375,25 @@ def _join(value, path, reader: _Reader) -> int:
     reader.fail(path, "must be 'abrupt' or {gradual: k}", value)
 
 
-def _source_spec(value, path, reader: _Reader, base: Path) -> str:
-    value = reader.string(value, path)
-    kind, sep, rest = value.partition(":")
-    if not sep or kind not in SOURCE_KINDS or not rest:
-        reader.fail(path, f"must be <kind>:<argument> with kind one of {', '.join(SOURCE_KINDS)}", value)
-    if kind == "synthetic" and any(k in ("frames", "seed") for k, _ in parse_qsl(rest.partition("?")[2])):
-        reader.fail(path, "give frames and seed as the segment's 'frames' and 'seed' keys, not in the spec", value)
-    if kind in ("prepared", "kitti"):
-        target = Path(rest).expanduser()
-        rest = str(target if target.is_absolute() else (base / target).resolve())
-    return f"{kind}:{rest}"
+def _source_spec(value, path, reader: _Reader, base: Path) -> SourceSpec:
+    """A segment's source: parsed, relative paths resolved against `base`, a synthetic profile loaded (with its
+    overlays) so that a bad profile file fails now, naming its key."""
+    text = reader.string(value, path)
+    try:
+        spec = SourceSpec.parse(text)
+    except SourceSpecError as error:
+        reader.fail(path, str(error))
+    if not text.startswith(f"{spec.kind}:"):
+        reader.fail(path, f"must be <kind>:<argument> with kind one of {', '.join(KINDS)}", text)
+    if {"frames", "seed"} & set(dict(spec.options)):
+        reader.fail(path, "give frames and seed as the segment's 'frames' and 'seed' keys, not in the spec", text)
+    spec = spec.resolved(base)
+    if spec.kind == "synthetic":
+        try:
+            spec.profile()
+        except SourceSpecError as error:
+            reader.fail(path, str(error))
+    return spec
 
 
 def knob_defaults() -> dict:

@@ -7,18 +7,20 @@ segment mixes the two sources — blend frame j comes from the new source with p
 else from the previous source's continuation (its frames after the previous segment's range, cycling
 through that range when the source has no more).
 
-The run seed changes the random problems drawn and the blend draws; prepared frames stay the same.
+The stream's seed changes the random problems drawn and the blend draws; prepared frames stay the same.
+Each segment's world seed (`Scenario.world_seeds`: its own `seed`, or under a range of worlds the one run
+seed k gives it) decides its simulated world and seeds its random problems.
 """
 from __future__ import annotations
 
 import os
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from cqp_env.scenarios import Scenario, Segment, knob_defaults
+from cqp_env.scenarios import Scenario, knob_defaults
 
 
 @dataclass
@@ -42,13 +44,18 @@ class StreamFrame:
 
 
 class ScenarioStream:
-    """Random access to the frames of a scenario for one run seed; frame sources are prepared on first use."""
+    """Random access to the frames of a scenario for one run seed; frame sources are prepared on first use.
 
-    def __init__(self, scenario: Scenario, seed: int = 0, cache_dir=None, sources=None):
+    `seed` is the stream's own seed (blend draws, random problems); `run_seed` is the run seed k that
+    chooses the worlds when the scenario takes them from a range (`Scenario.world_seeds`).
+    """
+
+    def __init__(self, scenario: Scenario, seed: int = 0, cache_dir=None, sources=None, run_seed=None):
         self.scenario, self.seed = scenario, int(seed)
+        self.world_seeds = scenario.world_seeds(run_seed)  # of each segment
         self.cache_dir = Path(cache_dir).expanduser() if cache_dir else default_cache_dir()
         self.substitutions = []           # (segment, kitti spec, stand-in spec) when a drive was absent
-        # (spec, seed) -> FrameSource; they do not depend on the run seed, so streams of one scenario may share them
+        # (spec, world seed) -> FrameSource; they do not depend on the run seed, so streams may share them
         self._sources = {} if sources is None else sources
         self._starts = np.cumsum([0] + [s.frames for s in scenario.segments])
         switches = scenario.switch_frames()
@@ -74,26 +81,26 @@ class ScenarioStream:
         j = index - int(self._starts[k])          # position inside the segment
         passed = self._switches[self._switches <= index]
         since = int(index - passed[-1]) if len(passed) else -1
-        origin, source, position = segment, None, -1
+        origin, source, position = k, None, -1
         if segment.kind == "problems":
             problem = self._problem(k, j)
             labels = None
         else:
             if j < segment.blend and not self._from_new[segment.name][j]:
-                origin = self.scenario.segments[k - 1]
+                origin = k - 1
                 position = self._continuation(origin, j)
             else:
                 position = segment.start + j
             source = self._source(origin)
             problem, labels = source.load(position)
-        return StreamFrame(index, segment.name, origin.name, k > 0 and j == 0, len(passed) > 0, since,
-                           problem, labels, source, position)
+        return StreamFrame(index, segment.name, self.scenario.segments[origin].name, k > 0 and j == 0,
+                           len(passed) > 0, since, problem, labels, source, position)
 
     def prepare(self):
         """Prepare (perception + cache) every frame source of the scenario now rather than on first use."""
-        for segment in self.scenario.segments:
+        for k, segment in enumerate(self.scenario.segments):
             if segment.kind != "problems":
-                self._source(segment)
+                self._source(k)
 
     def _problem(self, k: int, j: int):
         from cqp_env.crf import random_problem  # noqa: PLC0415 - crf loads torch; only problem streams need it
@@ -103,54 +110,60 @@ class ScenarioStream:
         if j < segment.blend:
             knobs = blend_knobs(self.scenario.segments[k - 1].knobs, knobs, (j + 1) / (segment.blend + 1))
         m = int(knobs.pop("m"))
-        seed = int(np.random.SeedSequence([self.seed, segment.seed, segment.start + j]).generate_state(1)[0])
+        entropy = [self.seed, self.world_seeds[k], segment.start + j]
+        seed = int(np.random.SeedSequence(entropy).generate_state(1)[0])
         problem = random_problem(m, seed=seed, **knobs)
         problem.meta.update({"segment": segment.name, "segment_frame": segment.start + j})
         return problem
 
-    def _continuation(self, previous: Segment, j: int) -> int:
-        """Source position of blend frame j drawn from the previous segment's source."""
+    def _continuation(self, previous: int, j: int) -> int:
+        """Source position of blend frame j drawn from the source of segment `previous`."""
+        segment = self.scenario.segments[previous]
         available = self._source(previous).frames
-        position = previous.stop + j
+        position = segment.stop + j
         if position < available:
             return position
-        return previous.start + (j % previous.frames)
+        return segment.start + (j % segment.frames)
 
-    def _source(self, segment: Segment):
-        """The FrameSource of a segment; segments reading the same source with the same seed share one."""
-        spec = segment.spec
-        if segment.kind == "kitti" and not Path(spec.split(":", 1)[1]).exists():
-            if segment.name not in {s for s, _, _ in self.substitutions}:
-                warnings.warn(f"segment {segment.name!r}: KITTI drive {spec.split(':', 1)[1]} is absent; "
-                              f"using its simulated stand-in {segment.stand_in}", stacklevel=2)
-                self.substitutions.append((segment.name, spec, segment.stand_in))
-            spec = segment.stand_in
-        key = (spec, segment.seed)
+    def _source(self, k: int):
+        """The FrameSource of segment k; segments reading the same source in the same world share one."""
+        segment = self.scenario.segments[k]
+        key = self._source_key(k)
+        substituted = segment.kind == "kitti" and key[0] == segment.stand_in
+        if substituted and segment.name not in {name for name, _, _ in self.substitutions}:
+            warnings.warn(f"segment {segment.name!r}: KITTI drive {segment.spec.argument} is absent "
+                          f"({segment.spec.folder()}); using its simulated stand-in {segment.stand_in}",
+                          stacklevel=2)
+            self.substitutions.append((segment.name, str(segment.spec), str(segment.stand_in)))
         if key not in self._sources:
             from cqp_env.frame_sources import FrameSource  # noqa: PLC0415 - perception is heavy
 
-            needed = max(self._frames_needed(s) for s in self.scenario.segments if self._reads(s, key))
-            self._sources[key] = FrameSource(spec, frames=needed, seed=segment.seed, cache_dir=self.cache_dir)
+            readers = [i for i in range(len(self.scenario.segments)) if self._source_key(i) == key]
+            needed = max(self._frames_needed(i) for i in readers)
+            self._sources[key] = FrameSource(key[0], frames=needed, seed=key[1], cache_dir=self.cache_dir)
         source = self._sources[key]
         if source.frames < segment.stop:
-            raise ValueError(f"segment {segment.name!r}: source {spec} has {source.frames} frames, "
+            raise ValueError(f"segment {segment.name!r}: source {key[0]} has {source.frames} frames, "
                              f"the scenario asks for frames up to {segment.stop}")
         return source
 
-    def _reads(self, segment: Segment, key) -> bool:
-        """Whether a segment reads the source (spec, seed) — the stand-in's when its KITTI drive is absent."""
+    def _source_key(self, k: int):
+        """(spec, world seed) that segment k reads: a KITTI drive by its folder, or its stand-in when the
+        drive is absent; None for random problems."""
+        segment = self.scenario.segments[k]
         if segment.kind == "problems":
-            return False
+            return None
         spec = segment.spec
-        if segment.kind == "kitti" and not Path(spec.split(":", 1)[1]).exists():
-            spec = segment.stand_in
-        return (spec, segment.seed) == key
+        if segment.kind == "kitti":
+            folder = spec.folder()
+            spec = replace(spec, argument=str(folder)) if folder.exists() else segment.stand_in
+        return spec, self.world_seeds[k]
 
-    def _frames_needed(self, segment: Segment) -> int:
-        """Frames a segment reads from its source: its range plus what a following gradual join may draw."""
-        k = self.scenario.segments.index(segment)
-        following = self.scenario.segments[k + 1].blend if k + 1 < len(self.scenario.segments) else 0
-        return segment.stop + following
+    def _frames_needed(self, k: int) -> int:
+        """Frames segment k reads from its source: its range plus what a following gradual join may draw."""
+        segments = self.scenario.segments
+        following = segments[k + 1].blend if k + 1 < len(segments) else 0
+        return segments[k].stop + following
 
 
 def blend_knobs(old: dict, new: dict, t: float) -> dict:

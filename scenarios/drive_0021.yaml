@@ -1,10 +1,11 @@
 # Single-drive scenario for the thesis's test drive 0021 (Table 4.2): a short residential drive. Reads the KITTI raw drive from
-# data/kitti/ of the repository when present, else its simulated stand-in (recorded in the results).
+# the KITTI root ($CQP_ENV_KITTI or --kitti, default data/kitti/ of the repository) when present, else its
+# simulated stand-in (recorded in the results).
 name: drive_0021
 description: drive_0021, a short residential drive
 segments:
   - name: drive_0021
-    source: kitti:../data/kitti/2011_09_26/2011_09_26_drive_0021_sync
+    source: kitti:2011_09_28_drive_0021
     stand_in: synthetic:residential
     frames: 40
     seed: 21

@@ -1,10 +1,11 @@
 # Single-drive scenario for the thesis's test drive 0038 (Table 4.2): a residential street. Reads the KITTI raw drive from
-# data/kitti/ of the repository when present, else its simulated stand-in (recorded in the results).
+# the KITTI root ($CQP_ENV_KITTI or --kitti, default data/kitti/ of the repository) when present, else its
+# simulated stand-in (recorded in the results).
 name: drive_0038
 description: drive_0038, a residential street
 segments:
   - name: drive_0038
-    source: kitti:../data/kitti/2011_09_26/2011_09_26_drive_0038_sync
+    source: kitti:2011_09_28_drive_0038
     stand_in: synthetic:residential
     frames: 100
     seed: 38

@@ -1,10 +1,11 @@
 # Single-drive scenario for the thesis's test drive 0043 (Table 4.2): a road through fields and trees. Reads the KITTI raw drive from
-# data/kitti/ of the repository when present, else its simulated stand-in (recorded in the results).
+# the KITTI root ($CQP_ENV_KITTI or --kitti, default data/kitti/ of the repository) when present, else its
+# simulated stand-in (recorded in the results).
 name: drive_0043
 description: drive_0043, a road through fields and trees
 segments:
   - name: drive_0043
-    source: kitti:../data/kitti/2011_09_26/2011_09_26_drive_0043_sync
+    source: kitti:2011_09_28_drive_0043
     stand_in: synthetic:rural
     frames: 100
     seed: 43

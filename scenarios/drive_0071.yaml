@@ -1,10 +1,11 @@
 # Single-drive scenario for the thesis's test drive 0071 (Table 4.2): a pedestrian zone (high concentration of pedestrians). Reads the KITTI raw drive from
-# data/kitti/ of the repository when present, else its simulated stand-in (recorded in the results).
+# the KITTI root ($CQP_ENV_KITTI or --kitti, default data/kitti/ of the repository) when present, else its
+# simulated stand-in (recorded in the results).
 name: drive_0071
 description: drive_0071, a pedestrian zone (high concentration of pedestrians)
 segments:
   - name: drive_0071
-    source: kitti:../data/kitti/2011_09_26/2011_09_26_drive_0071_sync
+    source: kitti:2011_09_29_drive_0071
     stand_in: synthetic:pedestrian-zone
     frames: 200
     seed: 71

@@ -1,10 +1,11 @@
 # Single-drive scenario for the thesis's test drive 0093 (Table 4.2): an urban drive with mainly vehicles. Reads the KITTI raw drive from
-# data/kitti/ of the repository when present, else its simulated stand-in (recorded in the results).
+# the KITTI root ($CQP_ENV_KITTI or --kitti, default data/kitti/ of the repository) when present, else its
+# simulated stand-in (recorded in the results).
 name: drive_0093
 description: drive_0093, an urban drive with mainly vehicles
 segments:
   - name: drive_0093
-    source: kitti:../data/kitti/2011_09_26/2011_09_26_drive_0093_sync
+    source: kitti:2011_09_26_drive_0093
     stand_in: synthetic:urban-traffic
     frames: 300
     seed: 93

@@ -1,10 +1,11 @@
 # Single-drive scenario for the thesis's test drive 0095 (Table 4.2): a street with high vehicle density. Reads the KITTI raw drive from
-# data/kitti/ of the repository when present, else its simulated stand-in (recorded in the results).
+# the KITTI root ($CQP_ENV_KITTI or --kitti, default data/kitti/ of the repository) when present, else its
+# simulated stand-in (recorded in the results).
 name: drive_0095
 description: drive_0095, a street with high vehicle density
 segments:
   - name: drive_0095
-    source: kitti:../data/kitti/2011_09_26/2011_09_26_drive_0095_sync
+    source: kitti:2011_09_26_drive_0095
     stand_in: synthetic:urban-traffic
     frames: 200
     seed: 95

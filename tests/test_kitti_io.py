@@ -472,3 +472,72 @@ def test_open_source_raw_drive_and_errors(tmp_path):
     shutil.rmtree(path / "image_02")
     with pytest.raises(SourceSpecError, match=re.escape(str(path)) + ".*timestamps.txt: file is missing"):
         open_source(path)
+
+
+@pytest.mark.parametrize("text, kind, argument, options", [
+    ("synthetic:residential", "synthetic", "residential", ()),
+    ("synthetic:pedestrian-zone?shift=dusk:0.6,fog:0.3", "synthetic", "pedestrian-zone",
+     (("shift", (("dusk", 0.6), ("fog", 0.3))),)),
+    ("synthetic:my/evening.yaml?resolution=2.0&frames=4&seed=3", "synthetic", "my/evening.yaml",
+     (("frames", 4), ("seed", 3), ("resolution", 2.0))),
+    ("kitti:2011_09_29_drive_0071", "kitti", "2011_09_29_drive_0071", ()),
+    ("kitti:../data/2011_09_26/2011_09_26_drive_0093_sync", "kitti", "../data/2011_09_26/2011_09_26_drive_0093_sync",
+     ()),
+    ("prepared:cache/0093", "prepared", "cache/0093", ()),
+])
+def test_source_specs_parse_once_and_print_canonically(text, kind, argument, options):
+    from cqp_env.sources.spec import SourceSpec
+
+    spec = SourceSpec.parse(text)
+    assert (spec.kind, spec.argument, spec.options) == (kind, argument, options)
+    assert SourceSpec.parse(str(spec)) == spec and SourceSpec.parse(spec) is spec
+    assert str(SourceSpec.parse("synthetic:rural?seed=3&frames=4&resolution=2")) == \
+        "synthetic:rural?frames=4&seed=3&resolution=2.0"  # options in canonical order, numbers typed
+    assert SourceSpec.parse("some/drive_sync") == SourceSpec("kitti", "some/drive_sync")  # a bare folder
+
+
+@pytest.mark.parametrize("text, message", [
+    ("ftp:frames", "unknown kind 'ftp'"),
+    ("kitti:", "no folder or drive after 'kitti:'"),
+    ("synthetic:rural?shift=dusk:1.5", "shift 'dusk:1.5': the severity must be a number in [0, 1]"),
+    ("synthetic:rural?shift=dusk:-0.1", "shift 'dusk:-0.1': the severity must be a number in [0, 1]"),
+    ("synthetic:rural?shift=dusk", "shift 'dusk': the severity must be a number in [0, 1]"),
+    ("synthetic:rural?shift=dusk:0.5,haze:0.2", "shift 'haze:0.2': unknown overlay 'haze'"),
+    ("synthetic:rural?seed=1&seed=2", "option 'seed' given twice"),
+    ("synthetic:rural?seed", "are not key=value pairs"),
+])
+def test_bad_source_specs_name_the_spec_and_the_bad_part(text, message):
+    from cqp_env.sources.spec import SourceSpec
+
+    with pytest.raises(SourceSpecError, match=re.escape(repr(text)) + ".*" + re.escape(message)):
+        SourceSpec.parse(text)
+
+
+def test_kitti_drive_ids_are_found_under_the_kitti_root(tmp_path, monkeypatch):
+    path = _written_drive(tmp_path, frames=2)  # <tmp>/2000_01_01/2000_01_01_drive_rec-s0_sync
+    monkeypatch.setenv("CQP_ENV_KITTI", str(tmp_path))
+    source = open_source("kitti:2000_01_01_drive_rec-s0")
+    assert isinstance(source, RawDrive) and source.path == path and len(source) == 2
+    monkeypatch.setenv("CQP_ENV_KITTI", str(tmp_path / "elsewhere"))
+    with pytest.raises(SourceSpecError, match=r"'kitti:2000_01_01_drive_rec-s0': no drive folder .*elsewhere.*"
+                                              r"2000_01_01_drive_rec-s0_sync under the KITTI root"):
+        open_source("kitti:2000_01_01_drive_rec-s0")
+    assert main(["prepare", "kitti:2000_01_01_drive_rec-s0", "--out", str(tmp_path / "c"), "--kitti", "/nowhere"]) == 2
+
+
+def test_synth_and_open_source_take_a_user_profile_that_extends_a_shipped_one(tmp_path, capsys):
+    profile = tmp_path / "evening.yaml"
+    profile.write_text("extends: residential\nname: evening\nlighting: {exposure: 0.4}\n")
+    argv = ["synth", "--profile", str(profile), "--frames", "1", "--out", str(tmp_path / "out"), "--resolution", "2",
+            "--workers", "1"]
+    assert main(argv) == 0
+    path = Path(capsys.readouterr().out.strip())
+    assert path == tmp_path / "out" / SYNTHETIC_DATE / f"{SYNTHETIC_DATE}_drive_evening-s0-r2_sync"
+    written = open_source(path).frame(0)
+    expected = open_source(f"synthetic:{profile}?frames=1&resolution=2").frame(0)
+    np.testing.assert_array_equal(written.image, expected.image)
+    assert expected.meta["profile"] == "evening" and expected.image.mean() < open_source(
+        "synthetic:residential?frames=1&resolution=2").frame(0).image.mean()
+    profile.write_text("extends: residential\nlighting: {exposure: [2, 1]}\n")
+    assert main(argv) == 2
+    assert re.search(r"cqp-env synth: .*evening\.yaml: lighting\.exposure: need 0 <= lo <= hi", capsys.readouterr().err)

@@ -62,7 +62,7 @@ MALFORMED = {
                                  "    problems: {m: 50}\n    source: prepared:x\n", 3,
                                  r"segments\[0\]: give exactly one of 'source'"),
     "bad source kind": ("    problems: {m: 50, bias: [0, 0, 0, 0, 0, 0, 0], noise: 1.0}\n", "    source: ftp:frames\n", 4,
-                        r"segments\[0\]\.source: must be <kind>:<argument>.*\(got 'ftp:frames'\)"),
+                        r"segments\[0\]\.source: source 'ftp:frames': unknown kind 'ftp'"),
     "kitti without stand-in": ("    problems: {m: 50, bias: [0, 0, 0, 0, 0, 0, 0], noise: 1.0}\n",
                                "    source: kitti:drives/0093\n", 3,
                                r"segments\[0\]: a kitti: source needs a 'stand_in'"),
@@ -122,8 +122,8 @@ def test_relative_paths_resolve_against_the_scenario_folder(tmp_path):
           - {name: real, source: kitti:../drives/d_sync, stand_in: prepared:cache/d, frames: 3}
         """)
     segment = load_scenario(path).segments[0]
-    assert segment.spec == f"kitti:{(tmp_path / 'drives' / 'd_sync').resolve()}"
-    assert segment.stand_in == f"prepared:{(sub / 'cache' / 'd').resolve()}"
+    assert str(segment.spec) == f"kitti:{(tmp_path / 'drives' / 'd_sync').resolve()}"
+    assert str(segment.stand_in) == f"prepared:{(sub / 'cache' / 'd').resolve()}"
 
 
 def test_absent_kitti_drive_falls_back_to_stand_in_with_a_warning(tmp_path, monkeypatch):
@@ -133,22 +133,22 @@ def test_absent_kitti_drive_falls_back_to_stand_in_with_a_warning(tmp_path, monk
 
     class Recorder:
         def __init__(self, spec, frames, seed, cache_dir):
-            opened.append(spec)
+            opened.append(str(spec))
             self.frames = frames
 
     monkeypatch.setattr("cqp_env.frame_sources.FrameSource", Recorder)
     path = _write(tmp_path, """\
         segments:
-          - {name: drive, source: kitti:absent/2011_09_26_drive_0093_sync, stand_in: synthetic:urban, frames: 3}
+          - {name: drive, source: kitti:absent/2011_09_26_drive_0093_sync, stand_in: synthetic:urban-traffic, frames: 3}
         """)
     stream = stream_module.ScenarioStream(load_scenario(path), cache_dir=tmp_path / "cache")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         stream.prepare()
-    assert opened == ["synthetic:urban"]
+    assert opened == ["synthetic:urban-traffic"]
     assert any("absent" in str(w.message) and "stand-in" in str(w.message) for w in caught)
     assert stream.substitutions == [("drive", f"kitti:{(tmp_path / 'absent/2011_09_26_drive_0093_sync').resolve()}",
-                                     "synthetic:urban")]
+                                     "synthetic:urban-traffic")]
 
 
 def test_gradual_problem_join_interpolates_knobs_from_their_defaults(tmp_path):
@@ -190,7 +190,151 @@ def test_gradual_frame_join_draws_the_new_source_with_rising_probability(tmp_pat
         drawn_new.append([f.origin == "new" for f in frames])
         for j, f in enumerate(frames):  # the old drive continues past its 4 frames; the new one starts at 0
             assert f.position == (4 + j if f.origin == "old" else j)
-            assert f.source.spec == ("synthetic:residential" if f.origin == "old" else "synthetic:rural")
+            assert str(f.source.spec) == ("synthetic:residential" if f.origin == "old" else "synthetic:rural")
     share = np.mean(drawn_new, axis=0)
     expected = np.r_[(np.arange(10) + 1) / 11, 1.0, 1.0]
     np.testing.assert_allclose(share, expected, atol=0.09)
+
+
+class _Recorder:
+    """Stands in for FrameSource: records the (spec, world seed) each prepared source was opened with."""
+
+    opened = []
+
+    def __init__(self, spec, frames, seed, cache_dir):
+        self.opened.append((str(spec), seed))
+        self.frames = frames
+
+
+def _opened(monkeypatch, scenario, run_seed=None):
+    from cqp_env.stream import ScenarioStream
+
+    _Recorder.opened = []
+    monkeypatch.setattr("cqp_env.frame_sources.FrameSource", _Recorder)
+    stream = ScenarioStream(scenario, run_seed=run_seed)
+    stream.prepare()
+    return _Recorder.opened, stream
+
+
+def test_a_user_profile_path_extends_a_shipped_one_relative_to_the_scenario(tmp_path, monkeypatch):
+    (tmp_path / "profiles").mkdir()
+    (tmp_path / "profiles" / "evening.yaml").write_text("extends: urban-traffic\nlighting: {exposure: 0.5}\n")
+    path = _write(tmp_path, """\
+        segments:
+          - {name: evening, source: "synthetic:profiles/evening.yaml?shift=fog:0.5", frames: 3, seed: 4}
+        """)
+    spec = load_scenario(path).segments[0].spec
+    profile_path = (tmp_path / "profiles" / "evening.yaml").resolve()
+    assert str(spec) == f"synthetic:{profile_path}?shift=fog:0.5"
+    assert spec.profile().lighting.exposure.lo == 0.5 and spec.profile().traffic.bus > 0  # urban-traffic's buses
+    opened, _ = _opened(monkeypatch, load_scenario(path))
+    assert opened == [(f"synthetic:{profile_path}?shift=fog:0.5", 4)]
+
+    (tmp_path / "profiles" / "evening.yaml").write_text("extends: urban-traffic\nlighting: {exposure: -1}\n")
+    with pytest.raises(ScenarioError, match=r"s\.yaml:2: segments\[0\]\.source: .*evening\.yaml: lighting\.exposure"):
+        load_scenario(path)
+
+
+@pytest.mark.parametrize("source, message", [
+    ("synthetic:moon", r"unknown profile 'moon'"),
+    ("synthetic:absent.yaml", r"profile file .*absent\.yaml does not exist"),
+    ("synthetic:rural?shift=dusk:2", r"shift 'dusk:2': the severity must be a number in \[0, 1\]"),
+    ("synthetic:rural?shift=twilight:0.5", r"unknown overlay 'twilight'"),
+    ("synthetic:rural?seed=3", r"give frames and seed as the segment's"),
+    ("../drives/2011_09_26_drive_0093_sync", r"must be <kind>:<argument>"),
+])
+def test_bad_sources_name_the_file_line_key_and_spec(tmp_path, source, message):
+    path = _write(tmp_path, f"segments:\n  - {{name: a, source: \"{source}\", frames: 3}}\n")
+    with pytest.raises(ScenarioError, match=rf"s\.yaml:2: segments\[0\]\.source: .*{message}"):
+        load_scenario(path)
+
+
+def test_kitti_drives_are_found_by_date_folder_under_the_kitti_root(tmp_path, monkeypatch):
+    root = tmp_path / "kitti"
+    (root / "2011_09_28" / "2011_09_28_drive_0021_sync").mkdir(parents=True)
+    monkeypatch.setenv("CQP_ENV_KITTI", str(root))
+    path = _write(tmp_path, """\
+        segments:
+          - {name: campus, source: kitti:2011_09_28_drive_0021, stand_in: synthetic:residential, frames: 3, seed: 21}
+          - {name: zone, source: kitti:2011_09_29_drive_0071, stand_in: synthetic:pedestrian-zone, frames: 3, seed: 71}
+        """)
+    scenario = load_scenario(path)
+    assert str(scenario.segments[0].spec) == "kitti:2011_09_28_drive_0021"  # the root is looked up when run
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        opened, stream = _opened(monkeypatch, scenario)
+    assert opened == [(f"kitti:{root / '2011_09_28' / '2011_09_28_drive_0021_sync'}", 21),
+                      ("synthetic:pedestrian-zone", 71)]
+    absent = [str(w.message) for w in caught if "stand-in" in str(w.message)]
+    assert len(absent) == 1 and "2011_09_29_drive_0071" in absent[0], absent
+    assert stream.substitutions == [("zone", "kitti:2011_09_29_drive_0071", "synthetic:pedestrian-zone")]
+
+
+def test_the_default_kitti_root_is_data_kitti_beside_scenarios(monkeypatch):
+    from cqp_env.sources.spec import SourceSpec
+
+    monkeypatch.delenv("CQP_ENV_KITTI", raising=False)
+    folder = SourceSpec.parse("kitti:2011_09_26_drive_0093").folder()
+    assert folder == Path(__file__).parents[1] / "data" / "kitti" / "2011_09_26" / "2011_09_26_drive_0093_sync"
+    assert (Path(__file__).parents[1] / "scenarios").is_dir()
+
+
+def test_shipped_drive_scenarios_name_their_drives_by_recording_day():
+    days = {"0021": "2011_09_28", "0038": "2011_09_28", "0043": "2011_09_28", "0071": "2011_09_29",
+            "0093": "2011_09_26", "0095": "2011_09_26"}
+    for path in SHIPPED:
+        for segment in load_scenario(path).segments:
+            if segment.kind == "kitti":
+                date, drive = segment.spec.drive_id
+                assert days[drive] == date, (path.name, str(segment.spec))
+
+
+WORLDS = """\
+segments:
+  - {name: a, source: "synthetic:urban-traffic", frames: 3, seed: 93}
+  - {name: b, problems: {m: 20}, frames: 3, seed: 94}
+  - {name: c, source: "synthetic:urban-traffic?shift=dusk:0.5", frames: 3, seed: 95}
+"""
+
+
+@pytest.mark.parametrize("worlds, base", [("training", 1000), ("calibration", 2000), ("evaluation", 3000)])
+def test_world_ranges_give_segment_i_of_run_seed_k_the_world_base_plus_10k_plus_i(tmp_path, monkeypatch, worlds, base):
+    fixed = load_scenario(_write(tmp_path, WORLDS))
+    assert fixed.worlds == "fixed" and fixed.world_seeds(5) == (93, 94, 95)
+    scenario = load_scenario(_write(tmp_path, WORLDS + f"worlds: {worlds}\nseeds: [0, 7]\n"))
+    assert scenario.world_seeds(0) == (base, base + 1, base + 2)
+    assert scenario.world_seeds(7) == (base + 70, base + 71, base + 72)
+    opened, stream = _opened(monkeypatch, scenario, run_seed=7)
+    assert opened == [("synthetic:urban-traffic", base + 70), ("synthetic:urban-traffic?shift=dusk:0.5", base + 72)]
+    # random problems are drawn from the world seed as frame segments are
+    same = stream.frame(3).problem
+    assert np.array_equal(same.unary, _opened(monkeypatch, scenario, run_seed=7)[1].frame(3).problem.unary)
+    assert not np.array_equal(same.unary, _opened(monkeypatch, scenario, run_seed=6)[1].frame(3).problem.unary)
+    with pytest.raises(ValueError, match="needs a run seed in 0..99"):
+        scenario.world_seeds(None)
+
+
+def test_worlds_errors_name_the_key(tmp_path):
+    for text, pattern in (("worlds: testing\n", r"s\.yaml:5: worlds: must be one of fixed, training, calibration"),
+                          ("worlds: evaluation\nseeds: [0, 100]\n", r"s\.yaml:6: seeds\[1\]: run seeds under worlds")):
+        with pytest.raises(ScenarioError, match=pattern):
+            load_scenario(_write(tmp_path, WORLDS + text))
+    many = "segments:\n" + "".join(f"  - {{name: s{i}, problems: {{m: 20}}, frames: 2}}\n" for i in range(11))
+    with pytest.raises(ScenarioError, match=r"worlds: worlds from a range take at most 10 segments"):
+        load_scenario(_write(tmp_path, many + "worlds: training\n"))
+
+
+def test_run_and_sweep_take_worlds_by_writing_each_run_seeds_worlds_into_the_scenario(tmp_path):
+    from cqp_env.commands import scenario_for_run
+
+    path = _write(tmp_path, WORLDS)
+    assert scenario_for_run(path, 3, None, tmp_path / "out") == str(path)
+    derived = load_scenario(scenario_for_run(path, 3, "evaluation", tmp_path / "out"))
+    assert derived.name == "s.evaluation" and derived.worlds == "fixed"
+    assert [s.seed for s in derived.segments] == [3030, 3031, 3032]
+    assert [str(s.spec) for s in derived.segments] == [str(s.spec) for s in load_scenario(path).segments]
+    own = _write(tmp_path, WORLDS + "worlds: training\n", name="t.yaml")
+    derived = load_scenario(scenario_for_run(own, 2, None, tmp_path / "out"))
+    assert derived.name == "t" and [s.seed for s in derived.segments] == [1020, 1021, 1022]
+    with pytest.raises(ScenarioError, match="worlds: must be one of"):
+        scenario_for_run(path, 0, "testing", tmp_path / "out")

@@ -12,3 +12,35 @@ def parse_overrides(items) -> dict:
             raise ValueError(f"--set {item!r}: expected KEY=VALUE")
         values[key.strip()] = yaml.safe_load(text)
     return values
+
+
+def add_kitti_option(parser):
+    """`--kitti ROOT`: where `kitti:<date>_drive_<id>` drives are found (the CLI exports it as $CQP_ENV_KITTI)."""
+    parser.add_argument("--kitti", metavar="ROOT",
+                        help="KITTI raw root holding <date>/<date>_drive_<id>_sync "
+                             "(default: $CQP_ENV_KITTI, else data/kitti/ of the repository)")
+
+
+def add_worlds_option(parser):
+    """`--worlds RANGE`: run on other worlds than the scenario's `worlds:`."""
+    parser.add_argument("--worlds", metavar="RANGE",
+                        help="fixed (each segment's own seed) or a range of world seeds: training, calibration "
+                             "or evaluation (run seed k gives segment i the seed base + 10·k + i); "
+                             "default: the scenario's")
+
+
+def scenario_for_run(path, seed: int, worlds, out) -> str:
+    """The scenario file a run with seed k reads: the file itself when its worlds are fixed and kept, else a copy
+    under OUT/.scenarios/ with the worlds of run seed k written into its segments' seeds (which records them)."""
+    from pathlib import Path  # noqa: PLC0415
+
+    import yaml  # noqa: PLC0415
+
+    from cqp_env.scenarios import fixed_worlds_mapping, load_scenario  # noqa: PLC0415
+    from cqp_env.storage import write_text_atomic  # noqa: PLC0415
+
+    if load_scenario(path).worlds == "fixed" and worlds in (None, "fixed"):
+        return str(path)
+    mapping = fixed_worlds_mapping(path, seed, worlds)
+    target = Path(out) / ".scenarios" / f"{mapping['name']}__seed{seed}.yaml"
+    return str(write_text_atomic(target, yaml.safe_dump(mapping, sort_keys=False)))

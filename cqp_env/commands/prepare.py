@@ -1,14 +1,16 @@
 """`cqp-env prepare`: turn a frame source into cached FrameProblem files (superpixels, unaries, laser constraints, references)."""
 from __future__ import annotations
 
-from cqp_env.commands import parse_overrides
+from cqp_env.commands import add_kitti_option, parse_overrides
 
 HELP = "prepare a KITTI drive/object folder or synthetic:<profile> into cached FrameProblem .npz files"
 
 
 def configure(parser):
     parser.add_argument("source", metavar="SOURCE",
-                        help="KITTI raw drive folder, KITTI object folder or 'synthetic:<profile>[?frames=N&seed=S]'")
+                        help="KITTI raw drive or object folder, 'kitti:<date>_drive_<id>' (under the KITTI root) "
+                             "or 'synthetic:<profile name or YAML path>[?frames=N&seed=S&resolution=D"
+                             "&shift=NAME:SEVERITY]'")
     parser.add_argument("--out", required=True, metavar="DIR", help="cache folder; frames go to DIR/<key>/")
     parser.add_argument("--frames", type=int, default=None, metavar="N", help="prepare only the first N frames")
     parser.add_argument("--workers", type=int, default=2, metavar="W", help="parallel processes (default 2)")
@@ -17,6 +19,7 @@ def configure(parser):
     parser.add_argument("--plda", metavar="PATH", help="pLDA model file (default: the shipped one)")
     parser.add_argument("--fcn", metavar="PATH", help="FCN weights file (default: the shipped one)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_kitti_option(parser)
 
 
 def run(args) -> int:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from cqp_env.commands import add_kitti_option, parse_overrides
+
 HELP = "run Table 4.2 (frozen vs adagrad-reset on each drive scenario) and write the report"
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 DRIVES = ("drive_0071", "drive_0095", "drive_0038", "drive_0093")
@@ -17,10 +19,10 @@ def configure(parser):
     parser.add_argument("--backend", choices=("local", "ray"), default="local")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override an env option")
+    add_kitti_option(parser)
 
 
 def run(args) -> int:
-    from cqp_env.commands import parse_overrides  # noqa: PLC0415
     from cqp_env.report import comparison_table, write_report  # noqa: PLC0415
     from cqp_env.runner import prepare_scenarios, sweep, sweep_tasks  # noqa: PLC0415
 

@@ -1,7 +1,7 @@
 """`cqp-env run SCENARIO`: each learner over the scenario (per-frame CSV + JSON summary per learner and seed)."""
 from __future__ import annotations
 
-from cqp_env.commands import parse_overrides
+from cqp_env.commands import add_kitti_option, add_worlds_option, parse_overrides, scenario_for_run
 
 HELP = "run learners over a scenario; results (CSV per frame, JSON summary) are resumable per learner"
 
@@ -15,6 +15,8 @@ def configure(parser):
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override an env option, e.g. --set B=10 --set gradient=fd")
     parser.add_argument("--cache", help="folder for prepared frames (default OUT/.cache)")
+    add_worlds_option(parser)
+    add_kitti_option(parser)
 
 
 def run(args) -> int:
@@ -25,7 +27,8 @@ def run(args) -> int:
     overrides = parse_overrides(args.set)
     for learner in args.learner or scenario.learners:
         for seed in args.seed if args.seed is not None else scenario.seeds:
-            summary = run_one(args.scenario, learner, seed, args.out, overrides, cache_dir=args.cache)
-            print(f"{scenario.name}  {learner:<24} seed {seed}: accuracy {summary['accuracy']:.4f}  "
+            path = scenario_for_run(args.scenario, seed, args.worlds, args.out)
+            summary = run_one(path, learner, seed, args.out, overrides, cache_dir=args.cache)
+            print(f"{summary['scenario']}  {learner:<24} seed {seed}: accuracy {summary['accuracy']:.4f}  "
                   f"macro F1 {summary['macro_f1']:.4f}  recovery {summary['recovery']:.4f}")
     return 0

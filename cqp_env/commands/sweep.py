@@ -1,6 +1,8 @@
 """`cqp-env sweep SCENARIO...`: scenarios × learners × seeds on a process pool or Ray; finished runs are kept."""
 from __future__ import annotations
 
+from cqp_env.commands import add_kitti_option, add_worlds_option, parse_overrides, scenario_for_run
+
 HELP = "sweep scenarios x learners x seeds on a local process pool or Ray (resumable)"
 
 
@@ -13,13 +15,17 @@ def configure(parser):
     parser.add_argument("--workers", type=int, default=2, help="processes (local) or CPUs (ray); default 2")
     parser.add_argument("--address", help="Ray cluster address (default: start a local Ray)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override an env option")
+    add_worlds_option(parser)
+    add_kitti_option(parser)
 
 
 def run(args) -> int:
-    from cqp_env.commands import parse_overrides  # noqa: PLC0415
+    from dataclasses import replace  # noqa: PLC0415
+
     from cqp_env.runner import sweep, sweep_tasks  # noqa: PLC0415
 
-    tasks = sweep_tasks(args.scenarios, args.learners, args.seeds, args.out, parse_overrides(args.set))
+    tasks = [replace(task, scenario=scenario_for_run(task.scenario, task.seed, args.worlds, args.out))
+             for task in sweep_tasks(args.scenarios, args.learners, args.seeds, args.out, parse_overrides(args.set))]
     sweep(tasks, backend=args.backend, workers=args.workers, address=args.address)
     print(f"{len(tasks)} runs finished in {args.out}; `cqp-env report {args.out}` summarises them")
     return 0

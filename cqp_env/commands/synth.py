@@ -5,7 +5,8 @@ HELP = "simulate a drive of a scene profile and write it as a KITTI raw drive (w
 
 
 def configure(parser):
-    parser.add_argument("--profile", required=True, help="scene profile of the simulated world")
+    parser.add_argument("--profile", required=True,
+                        help="scene profile of the simulated world: a shipped profile's name or a profile YAML path")
     parser.add_argument("--frames", type=int, required=True, help="number of frames to write (10 per second)")
     parser.add_argument("--out", required=True, help="output root; the drive goes to OUT/<date>/<date>_drive_<id>_sync")
     parser.add_argument("--seed", type=int, default=0, help="world seed (default 0); same seed, same bytes")
@@ -17,19 +18,17 @@ def configure(parser):
 
 
 def run(args) -> int:
-    from cqp_env.sources.synthetic import available_profiles
+    from cqp_env.sources.synthetic import load_profile
     from cqp_env.sources.synthetic.writer import write_synthetic_drive
 
-    profiles = available_profiles()
-    if args.profile not in profiles:
-        raise SystemExit(f"cqp-env synth: unknown --profile {args.profile!r} (available: {', '.join(profiles)})")
+    profile = load_profile(args.profile)  # a ProfileError names the file and the key
     for name in ("frames", "resolution", "workers"):
         if getattr(args, name) <= 0:
             raise SystemExit(f"cqp-env synth: --{name} must be > 0, got {getattr(args, name)}")
     for name in ("seed", "start"):
         if getattr(args, name) < 0:
             raise SystemExit(f"cqp-env synth: --{name} must be ≥ 0, got {getattr(args, name)}")
-    path = write_synthetic_drive(args.profile, args.out, args.frames, seed=args.seed, start=args.start,
+    path = write_synthetic_drive(profile, args.out, args.frames, seed=args.seed, start=args.start,
                                  resolution=args.resolution, workers=args.workers)
     print(path)
     return 0

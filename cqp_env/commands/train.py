@@ -1,6 +1,8 @@
 """`cqp-env train`: fit the pLDA unary classifier on labelled frames and write plda.npz."""
 from __future__ import annotations
 
+from cqp_env.commands import add_kitti_option
+
 HELP = "train the pLDA superpixel classifier (Table 3.1 features) on labelled frames"
 
 
@@ -13,6 +15,7 @@ def configure(parser):
     parser.add_argument("--min-share", type=float, default=0.5,
                         help="keep superpixels whose majority class covers at least this share (default 0.5)")
     parser.add_argument("--solver", default="lsqr", choices=("lsqr", "eigen", "svd"), help="LDA solver (default lsqr)")
+    add_kitti_option(parser)
     parser.add_argument("--install", action="store_true", help="also replace the model shipped with the package")
 
 

@@ -1,6 +1,8 @@
 """`cqp-env train-fcn`: train the small foreground FCN on labelled frames, report held-out precision/recall."""
 from __future__ import annotations
 
+from cqp_env.commands import add_kitti_option
+
 HELP = "train the foreground FCN (pedestrians/cyclists, vehicles) on labelled frames and write fcn.npz"
 
 
@@ -18,6 +20,7 @@ def configure(parser):
     parser.add_argument("--seed", type=int, default=0, help="weight initialisation and crop seed")
     parser.add_argument("--threads", type=int, default=1,
                         help="torch threads (default 1: on a shared machine one thread trains faster than two)")
+    add_kitti_option(parser)
     parser.add_argument("--install", action="store_true", help="also replace the weights shipped with the package")
 
 

@@ -1,44 +1,200 @@
-"""Source specs: one string naming where frames come from, as scenario files and the command line write it.
+"""Source specs: where frames come from, written as one string in scenario files and on the command line,
+parsed once into a `SourceSpec` (kind, argument, options).
 
-- a KITTI raw drive folder `.../<date>/<date>_drive_<id>_sync`            -> `RawDrive`
-- a KITTI object folder holding `training/` (or the `training` folder)   -> `ObjectDataset`
-- `synthetic:<profile>[?frames=N&seed=S&resolution=D]`                   -> `SyntheticSource`
+- `kitti:<path>` (or a bare `<path>` on the command line): a KITTI raw drive folder
+  `.../<date>/<date>_drive_<id>_sync` -> `RawDrive`, or a KITTI object folder holding `training/` (or the
+  `training` folder itself) -> `ObjectDataset`
+- `kitti:<date>_drive_<id>` (no `/`): the raw drive `<root>/<date>/<date>_drive_<id>_sync` under the KITTI root
+  ($CQP_ENV_KITTI, else the repository's `data/kitti/`, beside `scenarios/`)
+- `prepared:<dir>`: frames prepared by `cqp-env prepare` (read by cqp_env.frame_sources)
+- `synthetic:<profile>[?frames=N&seed=S&resolution=D&shift=NAME:SEVERITY[,NAME:SEVERITY…]]` -> `SyntheticSource`:
+  the simulated world of a shipped profile or a profile YAML path, with drift overlays applied in the order given
 
+`str(spec)` is the canonical text (options in the order above), so equal sources give equal cache keys.
 Every source has len(), frame(i), iteration over Frames and a stable `identity` string for cache keys.
 """
 from __future__ import annotations
 
 import hashlib
 import math
+import os
+import re
+from dataclasses import dataclass, replace
 from pathlib import Path
 from urllib.parse import parse_qsl
 
 from cqp_env.sources.frame import Frame
 from cqp_env.sources.kitti import DRIVE_NAME, KittiFormatError, ObjectDataset, RawDrive
 
-SYNTHETIC_PREFIX = "synthetic:"
-SYNTHETIC_DEFAULTS = {"frames": 100, "seed": 0, "resolution": 0.17}
+KINDS = ("kitti", "prepared", "synthetic")
+SYNTHETIC_DEFAULTS = {"frames": 100, "seed": 0, "resolution": 0.17, "shift": ()}  # in canonical order
+DRIVE_ID = re.compile(r"(?P<date>\d{4}_\d{2}_\d{2})_drive_(?P<drive>[\w.+-]+)")  # a folder name ends in _sync instead
+KITTI_ROOT_VARIABLE = "CQP_ENV_KITTI"
+DEFAULT_KITTI_ROOT = Path(__file__).resolve().parents[2] / "data" / "kitti"
 
 
 class SourceSpecError(ValueError):
-    """A source spec cannot be parsed or opened; the message quotes the spec."""
+    """A source spec cannot be parsed or opened; the message quotes the spec and names the bad part."""
+
+
+def kitti_root() -> Path:
+    """Where `kitti:<date>_drive_<id>` drives are looked up: $CQP_ENV_KITTI, else data/kitti/ of the repository."""
+    return Path(os.environ.get(KITTI_ROOT_VARIABLE) or DEFAULT_KITTI_ROOT).expanduser()
+
+
+@dataclass(frozen=True)
+class SourceSpec:
+    """A parsed source spec: `kind` (kitti, prepared, synthetic), its `argument` (a path, a drive id or a
+    profile) and, for the simulated world, the `options` given as (name, value) pairs in canonical order."""
+
+    kind: str
+    argument: str
+    options: tuple = ()
+
+    @classmethod
+    def parse(cls, text) -> SourceSpec:
+        """Parse a spec (a string, a path or a SourceSpec); errors quote it and name the bad part."""
+        if isinstance(text, SourceSpec):
+            return text
+        text = str(text)
+        kind, sep, argument = text.partition(":")
+        if not sep:  # a bare folder, as the command line may give it
+            kind, argument = "kitti", text
+        elif kind not in KINDS:
+            raise SourceSpecError(f"source {text!r}: unknown kind {kind!r} (known: {', '.join(KINDS)})")
+        if kind != "synthetic":
+            if not argument:
+                raise SourceSpecError(f"source {text!r}: no {'folder' if kind == 'prepared' else 'folder or drive'} "
+                                      f"after '{kind}:'")
+            return cls(kind, argument)
+        profile, _, query = argument.partition("?")
+        if not profile:
+            raise SourceSpecError(f"source {text!r}: no profile after 'synthetic:'")
+        return cls(kind, profile, _parse_options(text, query))
+
+    def __str__(self) -> str:
+        options = "&".join(f"{key}={_format_option(key, value)}" for key, value in self.options)
+        return f"{self.kind}:{self.argument}" + (f"?{options}" if options else "")
+
+    def option(self, name: str):
+        """A synthetic option's value: as given, else its default."""
+        return dict(self.options).get(name, SYNTHETIC_DEFAULTS[name])
+
+    def with_options(self, **values) -> SourceSpec:
+        """This synthetic spec with some options set (e.g. a scenario segment's frames and seed)."""
+        if self.kind != "synthetic" or not set(values) <= set(SYNTHETIC_DEFAULTS):
+            raise SourceSpecError(f"source {str(self)!r}: cannot set options {sorted(values)}")
+        merged = {**dict(self.options), **values}
+        return replace(self, options=tuple((key, merged[key]) for key in SYNTHETIC_DEFAULTS if key in merged))
+
+    @property
+    def names_profile_file(self) -> bool:
+        """Whether a synthetic spec names a profile YAML file rather than a shipped profile."""
+        return self.kind == "synthetic" and (Path(self.argument).suffix in (".yaml", ".yml") or "/" in self.argument)
+
+    @property
+    def drive_id(self):
+        """The (date, drive) of a `kitti:<date>_drive_<id>` spec, found under the KITTI root; None for a path."""
+        match = DRIVE_ID.fullmatch(self.argument) if self.kind == "kitti" else None
+        return (match["date"], match["drive"]) if match and not self.argument.endswith("_sync") else None
+
+    def resolved(self, base) -> SourceSpec:
+        """The spec with its relative path (a folder or a profile file) made absolute against folder `base`."""
+        if self.drive_id or (self.kind == "synthetic" and not self.names_profile_file):
+            return self
+        path = Path(self.argument).expanduser()
+        return replace(self, argument=str(path if path.is_absolute() else (Path(base) / path).resolve()))
+
+    def folder(self) -> Path:
+        """The folder a kitti: or prepared: spec names (a drive id is looked up under the KITTI root)."""
+        if self.drive_id:
+            date, drive = self.drive_id
+            return kitti_root() / date / f"{date}_drive_{drive}_sync"
+        return Path(self.argument).expanduser()
+
+    def profile(self):
+        """The Profile a synthetic spec names, with the overlays of its `shift` applied in order."""
+        from cqp_env.sources.synthetic import ProfileError, load_profile  # noqa: PLC0415 - the world is heavy
+        from cqp_env.sources.synthetic.overlays import shifted  # noqa: PLC0415
+
+        try:
+            return shifted(load_profile(self.argument), self.option("shift"))
+        except ProfileError as error:
+            raise SourceSpecError(f"source {str(self)!r}: {error}") from None
+
+
+def _parse_options(text: str, query: str) -> tuple:
+    """The `?key=value&…` options of a synthetic spec, typed and checked, in canonical order."""
+    try:
+        pairs = parse_qsl(query, keep_blank_values=True, strict_parsing=True) if query else []
+    except ValueError:
+        raise SourceSpecError(f"source {text!r}: options {query!r} are not key=value pairs joined by '&'") from None
+    options = {}
+    for key, value in pairs:
+        if key not in SYNTHETIC_DEFAULTS:
+            raise SourceSpecError(f"source {text!r}: unknown option {key!r} (known: {', '.join(SYNTHETIC_DEFAULTS)})")
+        if key in options:
+            raise SourceSpecError(f"source {text!r}: option {key!r} given twice")
+        options[key] = _parse_shift(text, value) if key == "shift" else _parse_number(text, key, value)
+    return tuple((key, options[key]) for key in SYNTHETIC_DEFAULTS if key in options)
+
+
+def _parse_number(text: str, key: str, value: str):
+    try:
+        number = float(value) if key == "resolution" else int(value)
+    except ValueError:
+        raise SourceSpecError(f"source {text!r}: option {key}={value!r} is not a number") from None
+    if (key == "frames" and number < 1) or (key == "seed" and number < 0) or (
+            key == "resolution" and not (math.isfinite(number) and number > 0)):
+        raise SourceSpecError(f"source {text!r}: option {key}={value!r} is out of range")
+    return number
+
+
+def _parse_shift(text: str, value: str) -> tuple:
+    """`NAME:SEVERITY[,NAME:SEVERITY…]` -> ((name, severity), …), names among the overlays, severities in [0, 1]."""
+    from cqp_env.sources.synthetic.overlays import OVERLAYS  # noqa: PLC0415 - the world is heavy
+
+    shift = []
+    for part in value.split(","):
+        name, sep, severity = part.partition(":")
+        if name not in OVERLAYS:
+            raise SourceSpecError(f"source {text!r}: shift {part!r}: unknown overlay {name!r} "
+                                  f"(known: {', '.join(OVERLAYS)})")
+        try:
+            number = float(severity) if sep else math.nan
+        except ValueError:
+            number = math.nan
+        if not 0.0 <= number <= 1.0:
+            raise SourceSpecError(f"source {text!r}: shift {part!r}: the severity must be a number in [0, 1] "
+                                  f"(NAME:SEVERITY)")
+        shift.append((name, number))
+    return tuple(shift)
+
+
+def _format_option(key: str, value) -> str:
+    if key == "shift":
+        return ",".join(f"{name}:{severity!r}" for name, severity in value)
+    return repr(value) if key == "resolution" else str(value)
 
 
 class SyntheticSource:
-    """The first `frames` frames of one simulated drive (`SyntheticDrive(profile, seed, resolution)`)."""
+    """The first `frames` frames of one simulated drive of a spec's profile (overlays applied)."""
 
-    def __init__(self, profile: str, frames: int = 100, seed: int = 0, resolution: float = 0.17):
-        from cqp_env.sources.synthetic import SyntheticDrive
+    def __init__(self, spec):
+        from cqp_env.sources.synthetic import SyntheticDrive  # noqa: PLC0415
 
-        self.profile, self.frames, self.seed, self.resolution = profile, frames, seed, resolution
-        self.drive = SyntheticDrive(profile, seed=seed, horizontal_resolution_deg=resolution)
+        spec = SourceSpec.parse(spec)
+        # the canonical spec with every option but an empty shift written out
+        self.spec = spec.with_options(**{key: spec.option(key) for key in ("frames", "seed", "resolution")})
+        self.frames = spec.option("frames")
+        self.drive = SyntheticDrive(spec.profile(), seed=spec.option("seed"),
+                                    horizontal_resolution_deg=spec.option("resolution"))
 
     @property
     def identity(self) -> str:
         """The canonical spec plus a fingerprint of the profile's knobs, so that editing a profile changes it."""
         knobs = hashlib.sha256(repr(self.drive.profile).encode()).hexdigest()[:12]
-        return (f"synthetic:{self.profile}?frames={self.frames}&seed={self.seed}&resolution={self.resolution!r}"
-                f"#profile={knobs}")
+        return f"{self.spec}#profile={knobs}"
 
     @property
     def calibration(self):
@@ -56,41 +212,20 @@ class SyntheticSource:
         return self.drive.frame(index)
 
 
-def parse_synthetic(spec: str) -> dict:
-    """`synthetic:<profile>[?frames=N&seed=S&resolution=D]` -> dict(profile, frames, seed, resolution)."""
-    body = spec[len(SYNTHETIC_PREFIX):]
-    profile, _, query = body.partition("?")
-    if not profile:
-        raise SourceSpecError(f"source {spec!r}: no profile after 'synthetic:'")
-    options = dict(SYNTHETIC_DEFAULTS)
-    for key, text in parse_qsl(query, keep_blank_values=True, strict_parsing=bool(query)) if query else ():
-        if key not in SYNTHETIC_DEFAULTS:
-            raise SourceSpecError(f"source {spec!r}: unknown option {key!r} (known: {', '.join(SYNTHETIC_DEFAULTS)})")
-        try:
-            value = float(text) if key == "resolution" else int(text)
-        except ValueError:
-            raise SourceSpecError(f"source {spec!r}: option {key}={text!r} is not a number") from None
-        if (key == "frames" and value < 1) or (key == "seed" and value < 0) or (
-                key == "resolution" and not (math.isfinite(value) and value > 0)):
-            raise SourceSpecError(f"source {spec!r}: option {key}={text!r} is out of range")
-        options[key] = value
-    return {"profile": profile, **options}
-
-
 def open_source(spec):
     """Open the frame source a spec names (see the module docstring); errors quote the spec."""
-    spec = str(spec)
-    if spec.startswith(SYNTHETIC_PREFIX):
-        options = parse_synthetic(spec)
-        from cqp_env.sources.synthetic import available_profiles
-
-        if options["profile"] not in available_profiles():
-            raise SourceSpecError(f"source {spec!r}: unknown profile {options['profile']!r} "
-                                  f"(available: {', '.join(available_profiles())})")
-        return SyntheticSource(**options)
-    path = Path(spec).expanduser()
+    text = str(spec)
+    spec = SourceSpec.parse(spec)
+    if spec.kind == "synthetic":
+        return SyntheticSource(spec)
+    if spec.kind == "prepared":
+        raise SourceSpecError(f"source {text!r}: prepared frames are CRF problems, not camera and laser frames")
+    path = spec.folder()
     if not path.is_dir():
-        raise SourceSpecError(f"source {spec!r}: no such folder, and not 'synthetic:<profile>'")
+        if spec.drive_id:
+            raise SourceSpecError(f"source {text!r}: no drive folder {path} under the KITTI root "
+                                  f"(${KITTI_ROOT_VARIABLE} or --kitti)")
+        raise SourceSpecError(f"source {text!r}: no such folder, and not 'synthetic:<profile>'")
     try:
         if DRIVE_NAME.match(path.name) or (path / "image_02").is_dir():
             return RawDrive(path)
@@ -99,6 +234,6 @@ def open_source(spec):
         if (path / "velodyne").is_dir() and (path / "calib").is_dir():
             return ObjectDataset(path.parent, split=path.name)
     except KittiFormatError as error:
-        raise SourceSpecError(f"source {spec!r}: {error}") from error
-    raise SourceSpecError(f"source {spec!r}: neither a KITTI raw drive (<date>_drive_<id>_sync) "
+        raise SourceSpecError(f"source {text!r}: {error}") from error
+    raise SourceSpecError(f"source {text!r}: neither a KITTI raw drive (<date>_drive_<id>_sync) "
                           "nor a KITTI object folder (training/velodyne)")

@@ -295,12 +295,13 @@ class RawDriveWriter:
         return self.path
 
 
-def write_synthetic_drive(profile: str, out, frames: int, seed: int = 0, start: int = 0,
+def write_synthetic_drive(profile, out, frames: int, seed: int = 0, start: int = 0,
                           resolution: float = DEFAULT_RESOLUTION, progress: bool = True, workers: int = 2) -> Path:
-    """Simulate `frames` frames of `profile` (from frame `start`) and write them as a KITTI raw drive under `out`,
-    in `workers` processes (each casting rays with one thread when there are several)."""
+    """Simulate `frames` frames of `profile` (a name, a YAML path or a Profile; from frame `start`) and write them
+    as a KITTI raw drive under `out`, named by the profile's name, in `workers` processes (each casting rays with
+    one thread when there are several)."""
     from cqp_env.sources.synthetic import SyntheticDrive
 
     drive = SyntheticDrive(profile, seed=seed, horizontal_resolution_deg=resolution, threads=1 if workers > 1 else 0)
-    return RawDriveWriter(drive, out, drive_id(profile, seed, start, resolution)).write(frames, start, progress,
-                                                                                          workers)
+    writer = RawDriveWriter(drive, out, drive_id(drive.profile.name, seed, start, resolution))
+    return writer.write(frames, start, progress, workers)
