@@ -107,6 +107,7 @@ class SegmentationStream(gym.Env):
         if self.scenario.frames < 2:
             raise ValueError(f"scenario {self.scenario.name!r} has {self.scenario.frames} frame; at least 2 are needed")
         self.stream = None
+        self.run_seed = 0
         self.current_stream_frame = None
         self._frame_sources = {}  # kept across resets: preparing or opening a source is done once
 
@@ -134,9 +135,11 @@ class SegmentationStream(gym.Env):
         super().reset(seed=seed)
         if options:
             raise ValueError(f"reset options are not supported, got {sorted(options)}")
+        if seed is not None:  # the run seed also picks the worlds of a scenario with `worlds:` a range
+            self.run_seed = int(seed)
         stream_seed = int(self.np_random.integers(2**31 - 1))
         self.stream = ScenarioStream(self.scenario, seed=stream_seed, cache_dir=self.cache_dir,
-                                     sources=self._frame_sources)
+                                     sources=self._frame_sources, run_seed=self.run_seed)
         self.theta = initial_theta()
         self.window = deque(maxlen=self.options.B)   # StreamFrames of the current window
         self._summaries = {}                           # stream index -> its frame-only observation entries

@@ -98,6 +98,7 @@ def run_one(scenario, learner: str, seed: int, out_dir, env_options=None, cache_
         "env_options": _jsonable(vars(env.options)), "switch_frames": spec.switch_frames(),
         "recovery_frames": spec.recovery_frames,
         "stand_ins": [{"segment": s, "kitti": k, "stand_in": t} for s, k, t in env.stream.substitutions],
+        "world_seeds": [int(seed) for seed in env.stream.world_seeds],
         "final_theta": env.theta.tolist(),
     })
     write_csv_atomic(task.frames_path, rows)

@@ -176,3 +176,20 @@ def test_eval_every_scores_only_every_kth_frame():
     scored = [i["eval_frame"] for _, _, i in trace if i.get("segmented") and "accuracy" in i]
     unscored = [i["eval_frame"] for _, _, i in trace if i.get("segmented") and "accuracy" not in i]
     assert scored == [0, 2, 4] and unscored == [1, 3, 5]
+
+
+def test_run_seed_chooses_the_worlds_of_a_scenario_with_a_range():
+    """DESIGN "Choosing worlds": under `worlds: evaluation`, run seed k gives segment i world 3000 + 10·k + i,
+    and the problems drawn follow the world."""
+    scenario = {"name": "ranged", "worlds": "evaluation",
+                "segments": [{"name": "a", "problems": {"m": 60}, "frames": 3, "seed": 1},
+                             {"name": "b", "problems": {"m": 60}, "frames": 3, "seed": 2}]}
+    env = SegmentationStream(scenario)
+    env.reset(seed=1)
+    assert list(env.stream.world_seeds) == [3010, 3011]
+    first = env.current_problem.unary.copy()
+    env.reset(seed=2)
+    assert list(env.stream.world_seeds) == [3020, 3021]
+    assert not np.array_equal(env.current_problem.unary, first)
+    env.reset()  # no seed: the same worlds as the last seeded reset
+    assert list(env.stream.world_seeds) == [3020, 3021]
