@@ -15,6 +15,7 @@ COMMANDS = {
     "run": "run",
     "sweep": "sweep",
     "report": "report",
+    "oracle": "oracle",
     "reproduce": "reproduce",
     "demo": "demo",
     "compare": "compare",

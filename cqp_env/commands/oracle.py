@@ -1,0 +1,60 @@
+"""`cqp-env oracle SCENARIO`: the hindsight oracle per segment (headroom over Θ = 1, regret of learners)."""
+from __future__ import annotations
+
+from cqp_env.commands import add_kitti_option, add_worlds_option, parse_overrides, scenario_for_run
+
+HELP = "fit the hindsight oracle (best fixed Θ from ground truth) and the loss oracle per segment; resumable"
+
+
+def configure(parser):
+    parser.add_argument("scenario", help="scenario YAML file")
+    parser.add_argument("--out", required=True, help="results folder (the one `run` and `sweep` write)")
+    parser.add_argument("--seed", action="append", type=int, help="run seed (repeatable); default: the scenario's seeds")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override an env option, as for `run` (the file is named after the overrides)")
+    parser.add_argument("--budget", action="append", default=[], metavar="KEY=VALUE",
+                        help="change the search budget (cqp_env.oracle.OracleBudget: fit_frames, batch, steps, "
+                             "checkpoints, restarts, spread, lr, reg), e.g. --budget steps=100")
+    parser.add_argument("--force", action="store_true", help="refit even when the oracle file exists")
+    parser.add_argument("--cache", help="folder for prepared frames (default OUT/.cache)")
+    add_worlds_option(parser)
+    add_kitti_option(parser)
+
+
+def oracle_path(out_dir, scenario_name: str, seed: int, env_options=None):
+    """OUT/<scenario>/oracle[__<option>=<value>...]__seed<k>.json, beside the runs of the same options and seed."""
+    from pathlib import Path  # noqa: PLC0415
+
+    from cqp_env.runner import learner_slug  # noqa: PLC0415
+
+    options = "".join(f"__{learner_slug(f'{k}={v}')}" for k, v in sorted((env_options or {}).items()))
+    return Path(out_dir) / scenario_name / f"oracle{options}__seed{int(seed)}.json"
+
+
+def run(args) -> int:
+    import json  # noqa: PLC0415
+    from pathlib import Path  # noqa: PLC0415
+
+    from cqp_env.oracle import OracleBudget, scenario_oracles  # noqa: PLC0415
+    from cqp_env.scenarios import load_scenario  # noqa: PLC0415
+    from cqp_env.storage import write_text_atomic  # noqa: PLC0415
+
+    overrides = parse_overrides(args.set)
+    try:
+        budget = OracleBudget(**parse_overrides(args.budget))
+    except TypeError as error:
+        raise ValueError(f"--budget: {error}") from None
+    for seed in args.seed if args.seed is not None else load_scenario(args.scenario).seeds:
+        scenario = load_scenario(scenario_for_run(args.scenario, seed, args.worlds, args.out))  # as `run` reads it
+        path = oracle_path(args.out, scenario.name, seed, overrides)
+        if path.exists() and not args.force:
+            print(f"{path}: exists, skipped (--force refits)")
+            continue
+        result = scenario_oracles(scenario, seed, overrides, cache_dir=args.cache or Path(args.out) / ".cache",
+                                  budget=budget)
+        write_text_atomic(path, json.dumps(result, indent=1, allow_nan=True))
+        for segment in result["segments"]:
+            print(f"{scenario.name} seed {seed} {segment['name']:<16} frozen {segment['frozen']['accuracy']:.4f}  "
+                  f"oracle {segment['oracle']['accuracy']:.4f}  loss oracle {segment['loss_oracle']['accuracy']:.4f}")
+        print(f"written {path}")
+    return 0
