@@ -1,6 +1,8 @@
 """Reports of finished runs: a learner × metric table (mean ± std over seeds) and the thesis's plots —
 per-frame accuracy (Figure 4.2), Θ over time with switches marked (Figure 4.8) and the first frames
-after a switch (Figure 4.9).
+after a switch (Figure 4.9). Where `cqp-env oracle` files lie beside the runs: headroom per segment
+(oracle − frozen accuracy), each learner's regret to the oracle (oracle − learner accuracy, per frame,
+summed over frames) and its cumulative regret over frames. Each learner keeps one colour in every plot.
 
 >>> from cqp_env.report import write_report
 >>> print(write_report("results"))  # doctest: +SKIP
@@ -16,6 +18,7 @@ import numpy as np
 from cqp_env.classes import CLASS_NAMES, N_CLASSES
 from cqp_env.runner import learner_slug, read_csv, write_text_atomic
 
+ORACLE_PREFIX = "oracle__"  # oracle files (cqp-env oracle) lie beside the runs: <scenario>/oracle[__k=v]__seed<k>.json
 UNARY_COLUMNS = [f"theta_{i}" for i in range(N_CLASSES)]
 ON_DIAG_COLUMNS = [f"theta_{N_CLASSES + i}" for i in range(N_CLASSES)]
 
@@ -23,7 +26,7 @@ ON_DIAG_COLUMNS = [f"theta_{N_CLASSES + i}" for i in range(N_CLASSES)]
 def collect(results_dir) -> dict:
     """{scenario: {learner: [(summary, per-frame columns), ...] sorted by seed}} of every finished run."""
     results = defaultdict(lambda: defaultdict(list))
-    found = sorted(Path(results_dir).glob("*/*__seed*.json"))
+    found = [p for p in sorted(Path(results_dir).glob("*/*__seed*.json")) if not p.name.startswith(ORACLE_PREFIX)]
     if not found:
         raise FileNotFoundError(f"{results_dir}: no finished runs (<scenario>/<learner>__seed<k>.json)")
     for path in found:
@@ -39,10 +42,41 @@ def collect(results_dir) -> dict:
     return results
 
 
+def collect_oracles(results_dir) -> dict:
+    """{scenario: {(seed, env overrides as JSON): oracle file contents}} of every oracle file."""
+    oracles = defaultdict(dict)
+    for path in sorted(Path(results_dir).glob(f"*/{ORACLE_PREFIX}*seed*.json")):
+        try:
+            oracle = json.loads(path.read_text())
+        except json.JSONDecodeError as error:
+            raise ValueError(f"{path}: not an oracle file ({error})") from None
+        oracles[oracle["scenario"]][_oracle_key(oracle)] = oracle
+    return oracles
+
+
+def _oracle_key(record) -> tuple:
+    """What pairs a run with its oracle: the seed (the same frames) and the env overrides (the same CRF)."""
+    return int(record["seed"]), json.dumps(record.get("env_overrides") or {}, sort_keys=True)
+
+
+def learner_colours(learners) -> dict:
+    """One matplotlib colour per learner label, in table order, the same in every plot of a scenario."""
+    return {learner: f"C{i % 10}" for i, learner in enumerate(learners)}
+
+
 def run_label(summary) -> str:
     """A run's row in the tables: its learner spec, plus any env options the run overrode."""
-    overrides = summary.get("env_overrides") or {}
-    return summary["learner"] + (" [" + ",".join(f"{k}={v}" for k, v in sorted(overrides.items())) + "]" if overrides else "")
+    return summary["learner"] + _overrides_label(summary.get("env_overrides"))
+
+
+def _overrides_label(overrides) -> str:
+    return " [" + ",".join(f"{k}={v}" for k, v in sorted(overrides.items())) + "]" if overrides else ""
+
+
+def _mean_std(values) -> str:
+    values = np.asarray(values, dtype=np.float64)
+    values = values[np.isfinite(values)]
+    return "n/a" if not len(values) else f"{values.mean():.4f} ± {values.std():.4f}"
 
 
 def summary_table(learners: dict, metrics) -> str:
@@ -50,11 +84,7 @@ def summary_table(learners: dict, metrics) -> str:
     header = "| learner | seeds | " + " | ".join(metrics) + " |"
     lines = [header, "|" + "---|" * (len(metrics) + 2)]
     for learner, runs in learners.items():
-        cells = []
-        for metric in metrics:
-            values = np.array([run[0].get(metric, np.nan) for run in runs], dtype=np.float64)
-            values = values[np.isfinite(values)]
-            cells.append("n/a" if not len(values) else f"{values.mean():.4f} ± {values.std():.4f}")
+        cells = [_mean_std([run[0].get(metric, np.nan) for run in runs]) for metric in metrics]
         lines.append(f"| {learner} | {len(runs)} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -76,6 +106,74 @@ def comparison_table(results_dir, baseline: str, adaptive: str,
     return "\n".join(lines)
 
 
+def headroom_table(oracles: dict) -> str:
+    """Markdown table: per segment, the accuracy of Θ = 1, the oracle and the loss oracle, and the headroom
+    oracle − frozen (mean ± std over the oracle files' seeds)."""
+    rows = defaultdict(list)
+    for (_, overrides), oracle in sorted(oracles.items()):
+        for segment in oracle["segments"]:
+            rows[segment["name"] + _overrides_label(json.loads(overrides))].append(segment)
+    lines = ["| segment | frames | seeds | frozen | oracle | headroom | loss oracle |", "|" + "---|" * 7]
+    for label, segments in rows.items():
+        frozen = np.array([s["frozen"]["accuracy"] for s in segments], dtype=np.float64)
+        oracle = np.array([s["oracle"]["accuracy"] for s in segments], dtype=np.float64)
+        local = [s["loss_oracle"]["accuracy"] for s in segments]
+        cells = [_mean_std(v) for v in (frozen, oracle, oracle - frozen, local)]
+        lines.append(f"| {label} | {segments[0]['frames']} | {len(segments)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def frame_regret(oracle: dict, frames: dict) -> np.ndarray:
+    """Oracle − learner accuracy on each scored frame of a run (NaN where either is missing)."""
+    per_frame = np.concatenate([np.asarray(s["frame_accuracy"]["oracle"], dtype=np.float64) for s in oracle["segments"]])
+    index = frames["frame"].astype(int)
+    inside = index < len(per_frame)
+    regret = np.full(len(index), np.nan)
+    regret[inside] = per_frame[index[inside]] - frames["accuracy"][inside]
+    return regret
+
+
+def _regrets(runs, oracles) -> list:
+    """(run, per-frame regret) of each run that has an oracle file of its seed and env overrides."""
+    paired = [(run, oracles.get(_oracle_key(run[0]))) for run in runs]
+    return [(run, frame_regret(oracle, run[1])) for run, oracle in paired if oracle is not None]
+
+
+def regret_table(learners: dict, oracles: dict) -> str:
+    """Markdown table: each learner's regret to the oracle summed over each segment's frames and over the
+    whole stream (mean ± std over the seeds with an oracle file); "" when no run has one."""
+    names = [s["name"] for s in next(iter(oracles.values()))["segments"]]
+    lines = ["| learner | seeds | " + " | ".join(names) + " | total |", "|" + "---|" * (len(names) + 3)]
+    for learner, runs in learners.items():
+        sums = np.array([[np.nansum(regret[frames["segment"] == name]) for name in names] + [np.nansum(regret)]
+                         for (_, frames), regret in _regrets(runs, oracles)])
+        if len(sums):
+            lines.append(f"| {learner} | {len(sums)} | " + " | ".join(_mean_std(c) for c in sums.T) + " |")
+    return "\n".join(lines) if len(lines) > 2 else ""
+
+
+def plot_regret(learners: dict, oracles: dict, switches, path):
+    """Cumulative regret to the oracle over frames (mean over seeds), one line per learner."""
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    colours = learner_colours(learners)
+    fig, ax = plt.subplots(figsize=(11, 4))
+    for learner, runs in learners.items():
+        paired = _regrets(runs, oracles)
+        if paired:
+            frames = paired[0][0][1]["frame"]
+            curves = [np.cumsum(np.nan_to_num(r)) for (_, f), r in paired if np.array_equal(f["frame"], frames)]
+            ax.plot(frames, np.mean(curves, axis=0), label=learner, linewidth=1.2, color=colours[learner])
+    _mark_switches(ax, switches)
+    ax.set_xlabel("frame")
+    ax.set_ylabel("Σ (oracle − learner accuracy)")
+    ax.set_title("Cumulative regret to the hindsight oracle (mean over seeds)", fontsize=10)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def _mean_over_seeds(runs, column):
     frames = runs[0][1]["frame"]
     stacked = np.vstack([run[1][column] for run in runs if np.array_equal(run[1]["frame"], frames)])
@@ -88,12 +186,13 @@ def plot_accuracy(learners: dict, switches, path):
 
     panels = (("accuracy", "overall"), ("accuracy_referenced", "with reference labels"),
               ("accuracy_unreferenced", "without reference labels"))
+    colours = learner_colours(learners)
     fig, axes = plt.subplots(len(panels), 1, figsize=(11, 8), sharex=True)
     for ax, (column, title) in zip(axes, panels):
         for learner, runs in learners.items():
             if column in runs[0][1]:
                 frames, values = _mean_over_seeds(runs, column)
-                ax.plot(frames, values, label=learner, linewidth=1)
+                ax.plot(frames, values, label=learner, linewidth=1, color=colours[learner])
         _mark_switches(ax, switches)
         ax.set_ylabel("accuracy")
         ax.set_title(f"Per-frame accuracy, {title} (mean over seeds)", fontsize=10)
@@ -127,6 +226,7 @@ def plot_recovery(learners: dict, switches, recovery_frames, path):
     """Figure 4.9: accuracy over the first frames after each switch (mean over switches and seeds)."""
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
+    colours = learner_colours(learners)
     fig, ax = plt.subplots(figsize=(8, 4))
     offsets = np.arange(recovery_frames)
     for learner, runs in learners.items():
@@ -137,7 +237,7 @@ def plot_recovery(learners: dict, switches, recovery_frames, path):
                 chosen = (frames["frame"] >= start) & (frames["frame"] < start + recovery_frames)
                 curve[(frames["frame"][chosen] - start).astype(int)] = frames["accuracy"][chosen]
                 curves.append(curve)
-        ax.plot(offsets, np.nanmean(curves, axis=0), label=learner, linewidth=1.2)
+        ax.plot(offsets, np.nanmean(curves, axis=0), label=learner, linewidth=1.2, color=colours[learner])
     ax.set_xlabel("frames after the switch")
     ax.set_ylabel("accuracy")
     ax.set_title(f"First {recovery_frames} frames after a switch", fontsize=10)
@@ -162,6 +262,7 @@ def write_report(results_dir, metrics=None) -> str:
     matplotlib.use("Agg")
     results_dir = Path(results_dir)
     sections = []
+    oracles = collect_oracles(results_dir)
     for scenario, learners in sorted(collect(results_dir).items()):
         first = next(iter(learners.values()))[0][0]
         switches, recovery = first["switch_frames"], first["recovery_frames"]
@@ -186,6 +287,14 @@ def write_report(results_dir, metrics=None) -> str:
             plot_recovery(learners, switches, recovery, folder / "recovery.png")
             plots.append("recovery.png")
         section = f"## {scenario}\n\n{table}\n\n" + "\n".join(f"- {n}" for n in notes) + "\n"
+        if oracles.get(scenario):
+            section += ("\n### Headroom: the hindsight oracle (best fixed Θ from ground truth, chosen on the frames "
+                        "it is scored on), accuracy\n\n" + headroom_table(oracles[scenario]) + "\n")
+            regret = regret_table(learners, oracles[scenario])
+            if regret:
+                section += "\n### Regret to the oracle: Σ over frames of (oracle − learner accuracy)\n\n" + regret + "\n"
+                plot_regret(learners, oracles[scenario], switches, folder / "regret.png")
+                plots.append("regret.png")
         write_text_atomic(folder / "report.md", section + "\n" + "\n".join(f"![{p}]({p})" for p in plots) + "\n")
         sections.append(section)
     return "\n".join(sections)
