@@ -1,7 +1,9 @@
-"""`cqp-env report DIR`: learner × metric table (mean ± std over seeds) and the Figure 4.2/4.8/4.9 plots."""
+"""`cqp-env report DIR`: learner × metric table (mean ± std over seeds) and the Figure 4.2/4.8/4.9 plots; with
+oracle files (`cqp-env oracle`), headroom per segment, regret per learner and the cumulative-regret plot."""
 from __future__ import annotations
 
-HELP = "summarise finished runs: table (mean ± std over seeds, post-switch recovery) and plots"
+HELP = ("summarise finished runs: table (mean ± std over seeds, post-switch recovery) and plots; headroom and "
+        "regret where oracle files exist")
 
 
 def configure(parser):
