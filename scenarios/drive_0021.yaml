@@ -6,7 +6,7 @@ description: drive_0021, a short residential drive
 segments:
   - name: drive_0021
     source: kitti:2011_09_28_drive_0021
-    stand_in: synthetic:residential
+    stand_in: synthetic:drive-0021
     frames: 40
     seed: 21
 env: {B: 10}

@@ -6,7 +6,7 @@ description: drive_0038, a residential street
 segments:
   - name: drive_0038
     source: kitti:2011_09_28_drive_0038
-    stand_in: synthetic:residential
+    stand_in: synthetic:drive-0038
     frames: 100
     seed: 38
 env: {B: 10}

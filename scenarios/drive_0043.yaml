@@ -6,7 +6,7 @@ description: drive_0043, a road through fields and trees
 segments:
   - name: drive_0043
     source: kitti:2011_09_28_drive_0043
-    stand_in: synthetic:rural
+    stand_in: synthetic:drive-0043
     frames: 100
     seed: 43
 env: {B: 10}

@@ -6,7 +6,7 @@ description: drive_0071, a pedestrian zone (high concentration of pedestrians)
 segments:
   - name: drive_0071
     source: kitti:2011_09_29_drive_0071
-    stand_in: synthetic:pedestrian-zone
+    stand_in: synthetic:drive-0071
     frames: 200
     seed: 71
 env: {B: 10}

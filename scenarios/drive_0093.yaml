@@ -6,7 +6,7 @@ description: drive_0093, an urban drive with mainly vehicles
 segments:
   - name: drive_0093
     source: kitti:2011_09_26_drive_0093
-    stand_in: synthetic:urban-traffic
+    stand_in: synthetic:drive-0093
     frames: 300
     seed: 93
 env: {B: 10}

@@ -7,12 +7,12 @@ description: vehicle-dense urban drive, then a pedestrian zone (abrupt switch)
 segments:
   - name: drive_0093
     source: kitti:2011_09_26_drive_0093
-    stand_in: synthetic:urban-traffic
+    stand_in: synthetic:drive-0093
     frames: 300
     seed: 93
   - name: drive_0071
     source: kitti:2011_09_29_drive_0071
-    stand_in: synthetic:pedestrian-zone
+    stand_in: synthetic:drive-0071
     frames: 200
     seed: 71
 env: {B: 10, gradient: autodiff, iterations: 25}

@@ -6,7 +6,7 @@ description: drive_0095, a street with high vehicle density
 segments:
   - name: drive_0095
     source: kitti:2011_09_26_drive_0095
-    stand_in: synthetic:urban-traffic
+    stand_in: synthetic:drive-0095
     frames: 200
     seed: 95
 env: {B: 10}

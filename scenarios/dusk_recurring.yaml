@@ -4,11 +4,11 @@
 name: dusk_recurring
 description: urban-traffic alternating between day and dusk (severity 0.75) every 30 frames
 segments:
-  - {name: day_1, source: "synthetic:urban-traffic", frames: 30, seed: 93}
-  - {name: dusk_1, source: "synthetic:urban-traffic?shift=dusk:0.75", frames: 30, seed: 94}
-  - {name: day_2, source: "synthetic:urban-traffic", frames: [30, 60], seed: 93}
-  - {name: dusk_2, source: "synthetic:urban-traffic?shift=dusk:0.75", frames: [30, 60], seed: 94}
-  - {name: day_3, source: "synthetic:urban-traffic", frames: [60, 90], seed: 93}
+  - {name: day_1, source: "synthetic:drive-0093", frames: 30, seed: 93}
+  - {name: dusk_1, source: "synthetic:drive-0093?shift=dusk:0.75", frames: 30, seed: 94}
+  - {name: day_2, source: "synthetic:drive-0093", frames: [30, 60], seed: 93}
+  - {name: dusk_2, source: "synthetic:drive-0093?shift=dusk:0.75", frames: [30, 60], seed: 94}
+  - {name: day_3, source: "synthetic:drive-0093", frames: [60, 90], seed: 93}
 env: {B: 5}
 learners: [frozen, adagrad, adagrad-reset, partial]
 seeds: [0]

@@ -284,7 +284,7 @@ def test_reference_sets_follow_the_equations_node_by_node():
 def simulated_frames():
     synthetic = pytest.importorskip("cqp_env.sources.synthetic", reason="the simulated world is not installed")
     return [synthetic.SyntheticDrive(profile, seed=1, horizontal_resolution_deg=0.35).frame(3)
-            for profile in ("urban-traffic", "pedestrian-zone")]
+            for profile in ("drive-0093", "drive-0071")]
 
 
 def _group_purity(group, gt, size):
@@ -319,38 +319,36 @@ def test_simulated_laser_segments_are_pure(simulated_frames):
 
 
 def test_simulated_reference_labels_with_the_shipped_models(simulated_frames):
-    """S_agree is mostly right. Its pLDA + laser sets (ground, vegetation, building, sky) are right per class;
-    the FCN sets (pedestrian, vehicle) are as good as the shipped FCN allows: the laser conditions of
-    Eq. 4.6c/h make them more precise than the FCN's votes alone."""
+    """S_agree is mostly right on both frames. On drive_0093's stand-in, recorded the day the classifiers were
+    trained for, its pLDA + laser sets (ground, vegetation, building, sky) are right per class; on drive_0071's,
+    another day in other light, the pLDA-led vegetation and sky sets are not (58 % and 63 % measured): the
+    shift reaches the self-supervision too. The FCN sets (pedestrian, vehicle) are as good as the shipped FCN
+    allows: the laser conditions of Eq. 4.6c/h make them more precise than the FCN's votes alone."""
     from cqp_env.perception import fcn, plda
     from cqp_env.perception.pipeline import PerceptionModels, PerceptionSettings, prepare_frame
 
     if not plda.PRETRAINED_PATH.is_file():
         pytest.skip(f"shipped pLDA model not found at {plda.PRETRAINED_PATH}; run `cqp-env train --install`")
     models = PerceptionModels.load(use_fcn=fcn.PRETRAINED_PATH.is_file())  # without the FCN: S_1, S_6 empty
-    agree, truth, votes, voted_truth, correct, pixels = [], [], [], [], 0, 0
-    for frame in simulated_frames:
+    correct, pixels = 0, 0
+    for frame, training_day in zip(simulated_frames, (True, False)):
         problem = prepare_frame(frame, PerceptionSettings(), models)
         labelled = problem.gt >= 0
         ref = (problem.agree >= 0) & labelled
-        agree.append(problem.agree[ref])
-        truth.append(problem.gt[ref])
-        voted = (problem.fcn >= 0) & labelled
-        votes.append(problem.fcn[voted])
-        voted_truth.append(problem.gt[voted])
+        agree, truth = problem.agree[ref], problem.gt[ref]
+        assert len(agree) > 200 and np.mean(agree == truth) > 0.8, frame.drive
+        if training_day:
+            for p in (GROUND, VEGETATION, BUILDING, SKY):
+                if np.sum(agree == p) >= 20:
+                    assert np.mean(truth[agree == p] == p) > 0.75, CLASS_NAMES[p]
+        votes, voted_truth = problem.fcn[(problem.fcn >= 0) & labelled], problem.gt[(problem.fcn >= 0) & labelled]
+        for p in (PEDESTRIAN, VEHICLE):
+            if np.sum(agree == p) >= 30 and np.sum(votes == p) >= 30:
+                assert np.mean(truth[agree == p] == p) >= np.mean(voted_truth[votes == p] == p), CLASS_NAMES[p]
         correct += problem.size[labelled & (problem.plda.argmax(1) == problem.gt)].sum()
         pixels += problem.size[labelled].sum()
         # "not p" statements from the laser alone: a laser-hit superpixel is not sky, off-plane ones not ground
         hit = problem.laser_hit & labelled
         assert np.mean(problem.gt[hit] != SKY) > 0.97
         assert np.mean(problem.gt[hit & ~problem.on_ground] != GROUND) > 0.95
-    agree, truth = np.concatenate(agree), np.concatenate(truth)
-    votes, voted_truth = np.concatenate(votes), np.concatenate(voted_truth)
-    assert len(agree) > 200 and np.mean(agree == truth) > 0.8
-    for p in (GROUND, VEGETATION, BUILDING, SKY):
-        if np.sum(agree == p) >= 30:
-            assert np.mean(truth[agree == p] == p) > 0.75, CLASS_NAMES[p]
-    for p in (PEDESTRIAN, VEHICLE):
-        if np.sum(agree == p) >= 30 and np.sum(votes == p) >= 30:
-            assert np.mean(truth[agree == p] == p) >= np.mean(voted_truth[votes == p] == p), CLASS_NAMES[p]
     assert correct / pixels > 3 / N_CLASSES  # pLDA argmax: far better than the 1/7 of guessing

@@ -1,0 +1,117 @@
+"""Headroom and lift on any scenario, over worlds: what the CRF adds to its unaries, and what Θ could add.
+
+Per segment and run seed (one world per run seed under `--worlds`): macro F1 and accuracy of the pLDA argmax,
+of the fused unary of Eq. 4.1, and of the CQP at Θ = 1 (the frozen learner); the hindsight oracle's
+accuracy (cqp_env.oracle, fitted on the segment's ground truth) and the headroom oracle − frozen. Means
+with 95 % intervals over run seeds; the per-world numbers go to `--json`.
+
+    .venv/bin/python benchmarks/headroom.py scenarios/drive_0093.yaml --worlds evaluation --seeds 0 1 2 3 4 \
+        --frames 30 --json out/headroom_0093.json
+
+Frames are prepared through the perception cache (`--cache`), as the env prepares them.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from cqp_env.commands import scenario_for_run
+from cqp_env.crf import solve_relaxed
+from cqp_env.env import SegmentationStream
+from cqp_env.metrics import frame_metrics
+from cqp_env.oracle import scenario_oracles
+from cqp_env.scenarios import derived_mapping
+from cqp_env.storage import write_text_atomic
+
+METHODS = ("plda", "unary", "cqp")
+
+
+def segment_scores(env):
+    """{segment: {method: (mean macro F1, mean accuracy) over its frames}} for the env's stream at Θ = 1."""
+    stream, options = env.stream, env.options
+    out, first = {}, 0
+    for segment in env.scenario.segments:
+        per_frame = {method: [] for method in METHODS}
+        for index in range(first, first + segment.frames):
+            frame = stream.frame(index)
+            problem = frame.problem
+            labels = {"plda": problem.plda.argmax(1), "unary": problem.unary.argmax(1),
+                      "cqp": solve_relaxed(problem, np.ones(21), pairwise=options.pairwise,
+                                           max_iter=options.iterations).labels}
+            for method, predicted in labels.items():
+                metrics = frame_metrics(problem, predicted, frame.pixel_labels)
+                per_frame[method].append((metrics["macro_f1"], metrics["accuracy"]))
+        first += segment.frames
+        out[segment.name] = {method: tuple(np.nanmean(np.array(values), axis=0).tolist())
+                             for method, values in per_frame.items()}
+    return out
+
+
+def interval(values):
+    """Mean and 95 % normal half-width over worlds."""
+    values = np.asarray(values, dtype=np.float64)
+    half = 1.96 * values.std(ddof=1) / np.sqrt(len(values)) if len(values) > 1 else 0.0
+    return float(values.mean()), float(half)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("scenario")
+    parser.add_argument("--worlds", default="evaluation", help="fixed, training, calibration or evaluation")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4], help="run seeds (one world each)")
+    parser.add_argument("--frames", type=int, help="cut every segment to this many frames")
+    parser.add_argument("--no-oracle", action="store_true", help="skip the hindsight oracle")
+    parser.add_argument("--cache", default=str(Path.home() / ".cache" / "cqp-env"), help="perception cache")
+    parser.add_argument("--out", default="out/headroom", help="folder for the per-seed scenario copies")
+    parser.add_argument("--json", help="write per-world and summary numbers here")
+    args = parser.parse_args()
+
+    source = Path(args.scenario)
+    if args.frames:
+        mapping = derived_mapping(source, name=f"{source.stem}_{args.frames}f")
+        for segment in mapping["segments"]:
+            segment["frames"] = args.frames
+        source = write_text_atomic(Path(args.out) / f"{mapping['name']}.yaml", yaml.safe_dump(mapping, sort_keys=False))
+    worlds = []
+    for seed in args.seeds:
+        path = scenario_for_run(source, seed, args.worlds, args.out)
+        env = SegmentationStream(path, cache_dir=args.cache)
+        env.reset(seed=seed)
+        row = {"seed": seed, "world_seeds": [int(s) for s in env.stream.world_seeds], "segments": segment_scores(env)}
+        if not args.no_oracle:
+            oracle = scenario_oracles(path, seed=seed, cache_dir=args.cache, progress=False)
+            for segment in oracle["segments"]:
+                row["segments"][segment["name"]]["oracle"] = (segment["oracle"]["macro_f1"], segment["oracle"]["accuracy"])
+        worlds.append(row)
+        print(f"seed {seed} worlds {row['world_seeds']}: " + "; ".join(
+            f"{name} " + " ".join(f"{m} {v[0]:.3f}/{v[1]:.3f}" for m, v in scores.items())
+            for name, scores in row["segments"].items()), flush=True)
+
+    summary = {}
+    print(f"\n{source.name}, worlds {args.worlds}, run seeds {args.seeds}: macro F1 / accuracy, mean ± 95 % over worlds")
+    for name in worlds[0]["segments"]:
+        summary[name] = {}
+        for method in worlds[0]["segments"][name]:
+            f1, accuracy = (interval([w["segments"][name][method][i] for w in worlds]) for i in (0, 1))
+            summary[name][method] = {"macro_f1": f1, "accuracy": accuracy}
+            print(f"  {name:<12}{method:<7} F1 {f1[0]:.3f} ± {f1[1]:.3f}   accuracy {accuracy[0]:.3f} ± {accuracy[1]:.3f}")
+        lift = interval([w["segments"][name]["cqp"][0] - w["segments"][name]["unary"][0] for w in worlds])
+        summary[name]["lift_f1"] = lift
+        print(f"  {name:<12}unary → CQP lift in F1 {lift[0]:+.3f} ± {lift[1]:.3f}")
+        if "oracle" in worlds[0]["segments"][name]:
+            headroom = interval([w["segments"][name]["oracle"][1] - w["segments"][name]["cqp"][1] for w in worlds])
+            summary[name]["headroom_accuracy"] = headroom
+            print(f"  {name:<12}headroom (oracle − frozen accuracy) {headroom[0]:+.3f} ± {headroom[1]:.3f}")
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps({"scenario": str(args.scenario), "worlds": args.worlds,
+                                               "seeds": args.seeds, "frames": args.frames, "per_world": worlds,
+                                               "summary": summary}, indent=1))
+
+
+if __name__ == "__main__":
+    main()

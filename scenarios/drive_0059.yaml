@@ -1,0 +1,15 @@
+# Single-drive scenario for the thesis's test drive 0059 (Table 3.2, Chapter 3): a city drive. Reads the KITTI raw drive from
+# the KITTI root ($CQP_ENV_KITTI or --kitti, default data/kitti/ of the repository) when present, else its
+# simulated stand-in (recorded in the results).
+name: drive_0059
+description: drive_0059, a city drive (Chapter 3)
+segments:
+  - name: drive_0059
+    source: kitti:2011_09_26_drive_0059
+    stand_in: synthetic:drive-0059
+    frames: 100
+    seed: 59
+env: {B: 10}
+learners: [frozen, adagrad, adagrad-reset]
+seeds: [0]
+metrics: [accuracy, macro_precision, macro_recall, macro_accuracy, macro_f1]
