@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from cqp_env.classes import N_CLASSES, UNLABELLED
-from cqp_env.metrics import confusion_matrix, scores
+from cqp_env.metrics import confusion_matrix, mean_interval, scores
 
 TARGET = 0.593  # Table 3.2, unary (pLDA) F1
 STAND_INS = {  # the thesis's test drives and their simulated stand-ins (profile names)
@@ -55,13 +55,6 @@ def world_f1(model, profile, seed, frames, every, cache, resolution):
     return scores(confusion)["macro_f1"]
 
 
-def interval(values):
-    """Mean and the half-width of a normal 95 % interval over worlds (0 for one world)."""
-    values = np.asarray(values, dtype=np.float64)
-    half = 1.96 * values.std(ddof=1) / np.sqrt(len(values)) if len(values) > 1 else 0.0
-    return float(values.mean()), float(half)
-
-
 def main():
     from cqp_env.perception.plda import PLDA
 
@@ -86,7 +79,7 @@ def main():
         profile = STAND_INS[drive]
         per_world = [world_f1(model, profile, seed, args.frames, args.every, args.cache, args.resolution)
                      for seed in args.seeds]
-        f1, half = interval(per_world)
+        f1, half = mean_interval(per_world)
         rows[drive] = {"profile": profile, "plda_f1": f1, "plda_f1_interval": half, "per_world": per_world}
         flag = "" if abs(f1 - TARGET) <= 0.10 else "  (outside ± 0.10)"
         print(f"{drive:<6}{profile:<13}{f1:>9.3f} ± {half:.3f}   {' '.join(f'{v:.3f}' for v in per_world)}{flag}",

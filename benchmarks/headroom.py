@@ -22,8 +22,8 @@ import yaml
 from cqp_env.commands import scenario_for_run
 from cqp_env.crf import solve_relaxed
 from cqp_env.env import SegmentationStream
-from cqp_env.metrics import frame_metrics
-from cqp_env.oracle import scenario_oracles
+from cqp_env.metrics import frame_metrics, mean_interval
+from cqp_env.oracle import OracleBudget, scenario_oracles
 from cqp_env.scenarios import derived_mapping
 from cqp_env.storage import write_text_atomic
 
@@ -51,13 +51,6 @@ def segment_scores(env):
     return out
 
 
-def interval(values):
-    """Mean and 95 % normal half-width over worlds."""
-    values = np.asarray(values, dtype=np.float64)
-    half = 1.96 * values.std(ddof=1) / np.sqrt(len(values)) if len(values) > 1 else 0.0
-    return float(values.mean()), float(half)
-
-
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("scenario")
@@ -65,6 +58,8 @@ def main():
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4], help="run seeds (one world each)")
     parser.add_argument("--frames", type=int, help="cut every segment to this many frames")
     parser.add_argument("--no-oracle", action="store_true", help="skip the hindsight oracle")
+    parser.add_argument("--oracle-steps", type=int, default=OracleBudget.steps, help="Adam steps per oracle start")
+    parser.add_argument("--oracle-restarts", type=int, default=OracleBudget.restarts, help="perturbed oracle starts")
     parser.add_argument("--cache", default=str(Path.home() / ".cache" / "cqp-env"), help="perception cache")
     parser.add_argument("--out", default="out/headroom", help="folder for the per-seed scenario copies")
     parser.add_argument("--json", help="write per-world and summary numbers here")
@@ -83,7 +78,8 @@ def main():
         env.reset(seed=seed)
         row = {"seed": seed, "world_seeds": [int(s) for s in env.stream.world_seeds], "segments": segment_scores(env)}
         if not args.no_oracle:
-            oracle = scenario_oracles(path, seed=seed, cache_dir=args.cache, progress=False)
+            budget = OracleBudget(steps=args.oracle_steps, restarts=args.oracle_restarts)
+            oracle = scenario_oracles(path, seed=seed, cache_dir=args.cache, budget=budget, progress=False)
             for segment in oracle["segments"]:
                 row["segments"][segment["name"]]["oracle"] = (segment["oracle"]["macro_f1"], segment["oracle"]["accuracy"])
         worlds.append(row)
@@ -96,14 +92,14 @@ def main():
     for name in worlds[0]["segments"]:
         summary[name] = {}
         for method in worlds[0]["segments"][name]:
-            f1, accuracy = (interval([w["segments"][name][method][i] for w in worlds]) for i in (0, 1))
+            f1, accuracy = (mean_interval([w["segments"][name][method][i] for w in worlds]) for i in (0, 1))
             summary[name][method] = {"macro_f1": f1, "accuracy": accuracy}
             print(f"  {name:<12}{method:<7} F1 {f1[0]:.3f} ± {f1[1]:.3f}   accuracy {accuracy[0]:.3f} ± {accuracy[1]:.3f}")
-        lift = interval([w["segments"][name]["cqp"][0] - w["segments"][name]["unary"][0] for w in worlds])
+        lift = mean_interval([w["segments"][name]["cqp"][0] - w["segments"][name]["unary"][0] for w in worlds])
         summary[name]["lift_f1"] = lift
         print(f"  {name:<12}unary → CQP lift in F1 {lift[0]:+.3f} ± {lift[1]:.3f}")
         if "oracle" in worlds[0]["segments"][name]:
-            headroom = interval([w["segments"][name]["oracle"][1] - w["segments"][name]["cqp"][1] for w in worlds])
+            headroom = mean_interval([w["segments"][name]["oracle"][1] - w["segments"][name]["cqp"][1] for w in worlds])
             summary[name]["headroom_accuracy"] = headroom
             print(f"  {name:<12}headroom (oracle − frozen accuracy) {headroom[0]:+.3f} ± {headroom[1]:.3f}")
     if args.json:

@@ -86,3 +86,10 @@ def frame_metrics(problem, labels, pixel_labels=None) -> dict:
         correct = problem.size[chosen & (labels == problem.gt)].sum()
         result[name] = float(correct / weight) if weight > 0 else float("nan")
     return result
+
+
+def mean_interval(values) -> tuple[float, float]:
+    """Mean and half-width of a normal 95 % interval of the mean over seeds or worlds (0 for one value)."""
+    values = np.asarray(values, dtype=np.float64)
+    half = 1.96 * values.std(ddof=1) / np.sqrt(len(values)) if len(values) > 1 else 0.0
+    return float(values.mean()), float(half)
