@@ -281,7 +281,7 @@ def test_the_default_kitti_root_is_data_kitti_beside_scenarios(monkeypatch):
 
 def test_shipped_drive_scenarios_name_their_drives_by_recording_day():
     days = {"0021": "2011_09_28", "0038": "2011_09_28", "0043": "2011_09_28", "0071": "2011_09_29",
-            "0093": "2011_09_26", "0095": "2011_09_26"}
+            "0059": "2011_09_26", "0093": "2011_09_26", "0095": "2011_09_26"}
     for path in SHIPPED:
         for segment in load_scenario(path).segments:
             if segment.kind == "kitti":
