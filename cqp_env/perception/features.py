@@ -25,6 +25,7 @@ N_LOCATION_BINS = 25
 BOX = 15
 MAGNITUDE_MAX = 128.0  # Sobel magnitude (/8-scaled, i.e. intensity steps per pixel) mapped to the last bin
 
+HALF_TURN = np.float32(np.pi)
 SQUARES = np.arange(256, dtype=np.float64) ** 2
 # 8-bit OpenCV HSV value -> channel·N_BINS + bin (H in 0..179, S and V in 0..255)
 HSV_CODES = [(np.arange(256) * N_BINS // extent + channel * N_BINS).astype(np.int32)
@@ -48,7 +49,8 @@ def rgb_gradients(image):
     dx = cv2.Sobel(channels, cv2.CV_32F, 1, 0, ksize=3)
     dy = cv2.Sobel(channels, cv2.CV_32F, 0, 1, ksize=3)
     magnitude, angle = cv2.cartToPolar(dx, dy)
-    return magnitude, np.mod(angle, np.pi)
+    # angle mod π for angle in [0, 2π]: one exact subtraction (Sterbenz), ~10× faster than np.mod's fmod
+    return magnitude, np.where(angle >= HALF_TURN, angle - HALF_TURN, angle)
 
 
 def box_pixel_indices(centroids, shape, box=BOX):
@@ -80,7 +82,8 @@ def texture_features(image, centroids):
     magnitude, orientation = rgb_gradients(image)
     flat_magnitude = magnitude.reshape(-1, 3)
     magnitude_bin = np.minimum((flat_magnitude * (N_BINS / MAGNITUDE_MAX)).astype(np.int32), N_BINS - 1)
-    orientation_bin = np.floor(orientation.reshape(-1, 3) * (N_BINS / np.pi) + 0.5).astype(np.int32) % N_BINS
+    # floor by truncation: the scaled orientations are ≥ 0.5
+    orientation_bin = (orientation.reshape(-1, 3) * (N_BINS / np.pi) + 0.5).astype(np.int32) % N_BINS
     boxes = box_pixel_indices(centroids, image.shape[:2])
     mag_hist = _box_histograms(magnitude_bin, None, boxes, N_BINS) / boxes.shape[1]
     ori_hist = _box_histograms(orientation_bin, flat_magnitude, boxes, N_BINS)
