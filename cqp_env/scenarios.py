@@ -488,7 +488,8 @@ def _check_learner(spec, path, reader: _Reader):
 
     name = spec.split(":", 1)[0]
     if name not in learners.available():
-        reader.fail(path, f"unknown learner; available: {', '.join(sorted(learners.available()))}", spec)
+        hint = learners.did_you_mean(name, learners.available())
+        reader.fail(path, f"unknown learner{hint}; available: {', '.join(sorted(learners.available()))}", spec)
     try:
         learners.make_from_spec(spec)
     except (TypeError, ValueError) as error:

@@ -14,9 +14,10 @@ import ast
 import importlib
 import inspect
 
-from learners.protocol import BOOLEAN, Interval, Learner
+from learners.protocol import BOOLEAN, Interval, Learner, did_you_mean
 
-__all__ = ["Learner", "Interval", "BOOLEAN", "register", "make", "make_from_spec", "parse_spec", "available"]
+__all__ = ["Learner", "Interval", "BOOLEAN", "register", "make", "make_from_spec", "check_spec", "parse_spec",
+           "available", "did_you_mean"]
 
 _REGISTRY: dict[str, type] = {}
 # Modules holding the built-in learners; imported on first use of the registry.
@@ -62,14 +63,15 @@ def make(name: str, **hyper) -> Learner:
     _load_builtins()
     key = _canonical(name)
     if key not in _REGISTRY:
-        raise KeyError(f"unknown learner {name!r}; available: {', '.join(available())}")
+        raise KeyError(f"unknown learner {name!r}{did_you_mean(key, available())}; available: {', '.join(available())}")
     cls = _REGISTRY[key]
     parameters = inspect.signature(cls.__init__).parameters
     if not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values()):
         accepted = [name for name in parameters if name != "self"]
         unknown = [name for name in hyper if name not in accepted]
         if unknown:
-            raise TypeError(f"learner {key!r}: unknown hyperparameter {unknown[0]!r}; accepted: {', '.join(accepted)}")
+            raise TypeError(f"learner {key!r}: unknown hyperparameter {unknown[0]!r}{did_you_mean(unknown[0], accepted)}; "
+                            f"accepted: {', '.join(accepted)}")
     return cls(**hyper)
 
 
@@ -98,6 +100,14 @@ def make_from_spec(spec: str) -> Learner:
     """`make` from a command-line spec such as ``"adagrad:lr=0.05"`` or ``"partial:inner=adagrad,lr=0.05"``."""
     name, hyper = parse_spec(spec)
     return make(name, **hyper)
+
+
+def check_spec(spec: str) -> None:
+    """Build the learner of a spec once, so that a bad name or hyperparameter is a ValueError before any work."""
+    try:
+        make_from_spec(spec)
+    except (KeyError, TypeError) as error:
+        raise ValueError(f"learner spec {spec!r}: {error.args[0] if error.args else error}") from None
 
 
 def _split_top_level(text: str) -> list[str]:

@@ -22,6 +22,8 @@ import math
 import numbers
 from dataclasses import dataclass
 
+import difflib
+
 import numpy as np
 
 
@@ -57,11 +59,17 @@ class Interval:
 BOOLEAN = "boolean"  # constraint of a True/False hyperparameter
 
 
+def did_you_mean(word: str, options) -> str:
+    """" (did you mean 'x'?)" for the closest of ``options`` to a mistyped ``word``, else ""."""
+    close = difflib.get_close_matches(str(word), list(options), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
 def check_hyperparameters(owner, constraints: dict, hyper: dict) -> None:
     """Raise naming the parameter and the value when ``hyper`` breaks ``constraints`` (None = not checked)."""
     for key, value in hyper.items():
         if key not in constraints:
-            raise TypeError(f"{type(owner).__name__}: unknown hyperparameter {key!r}; "
+            raise TypeError(f"{type(owner).__name__}: unknown hyperparameter {key!r}{did_you_mean(key, constraints)}; "
                             f"accepted: {', '.join(constraints)}")
         rule = constraints[key]
         if rule is None:  # checked by the owner itself

@@ -120,3 +120,19 @@ def test_cli_run_and_report(tmp_path):
     shown = subprocess.run([sys.executable, "-m", "cqp_env.cli", "report", str(out)], cwd=ROOT, capture_output=True,
                            text=True)
     assert shown.returncode == 0 and "| adagrad:lr=0.05 [B=3] | 1 |" in shown.stdout
+
+
+@pytest.mark.parametrize("argv, hint", [
+    (["run", "--learner", "adagrd"], "did you mean 'adagrad'?"),
+    (["run", "--learner", "adagrad:lrr=0.1"], "did you mean 'lr'?"),
+    (["sweep", "--learners", "frozen", "adagrd"], "did you mean 'adagrad'?"),
+])
+def test_bad_learner_specs_are_one_message_with_exit_2_before_any_run(tmp_path, capsys, argv, hint):
+    from cqp_env import cli
+
+    scenario = str(Path(__file__).resolve().parents[1] / "scenarios" / "problems_switch_small.yaml")
+    command, *options = argv
+    assert cli.main([command, scenario, *options, "--out", str(tmp_path / "out")]) == 2
+    error = capsys.readouterr().err
+    assert hint in error and "Traceback" not in error and len(error.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()  # nothing ran, not even the valid `frozen`

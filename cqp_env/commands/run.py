@@ -20,11 +20,14 @@ def configure(parser):
 
 
 def run(args) -> int:
+    import learners  # noqa: PLC0415
     from cqp_env.runner import run_one  # noqa: PLC0415
     from cqp_env.scenarios import load_scenario  # noqa: PLC0415
 
     scenario = load_scenario(args.scenario)
     overrides = parse_overrides(args.set)
+    for learner in args.learner or ():  # every spec checked before the first run starts
+        learners.check_spec(learner)
     for learner in args.learner or scenario.learners:
         for seed in args.seed if args.seed is not None else scenario.seeds:
             path = scenario_for_run(args.scenario, seed, args.worlds, args.out)

@@ -22,8 +22,11 @@ def configure(parser):
 def run(args) -> int:
     from dataclasses import replace  # noqa: PLC0415
 
+    import learners  # noqa: PLC0415
     from cqp_env.runner import sweep, sweep_tasks  # noqa: PLC0415
 
+    for learner in args.learners or ():  # every spec checked before the first run starts
+        learners.check_spec(learner)
     tasks = [replace(task, scenario=scenario_for_run(task.scenario, task.seed, args.worlds, args.out))
              for task in sweep_tasks(args.scenarios, args.learners, args.seeds, args.out, parse_overrides(args.set))]
     sweep(tasks, backend=args.backend, workers=args.workers, address=args.address)
