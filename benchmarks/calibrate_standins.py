@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cqp_env.classes import N_CLASSES, UNLABELLED
+from cqp_env.classes import N_CLASSES
 from cqp_env.metrics import confusion_matrix, mean_interval, scores
 
 TARGET = 0.593  # Table 3.2, unary (pLDA) F1
@@ -30,14 +30,10 @@ STAND_INS = {  # the thesis's test drives and their simulated stand-ins (profile
 
 def frame_superpixels(frame):
     """Features, majority ground truth (−1 none) and size of every superpixel of a labelled frame."""
-    from cqp_env.perception.features import superpixel_features
-    from cqp_env.perception.superpixels import (slic_superpixels, superpixel_centroids, superpixel_majority,
-                                                superpixel_sizes)
+    from cqp_env.perception.training import labelled_superpixels
 
-    superpixels, m = slic_superpixels(frame.image)
-    centroids, size = superpixel_centroids(superpixels, m), superpixel_sizes(superpixels, m)
-    truth, _ = superpixel_majority(frame.labels, superpixels, m, N_CLASSES, ignore=UNLABELLED)
-    return {"features": superpixel_features(frame.image, superpixels, m, centroids, size), "gt": truth, "size": size}
+    features, truth, _, size = labelled_superpixels(frame)
+    return {"features": features, "gt": truth, "size": size}
 
 
 def world_f1(model, profile, seed, frames, every, cache, resolution):

@@ -50,14 +50,21 @@ def _frame_labels(frame, where):
 
 
 # ---------------------------------------------------------------------------------------------- pLDA
-def plda_samples(frame, n_segments=1600, min_share=0.5):
-    """Features (n×506) and majority labels (n,) of the superpixels of one labelled frame whose
-    majority class covers at least `min_share` of their pixels."""
-    labels = _frame_labels(frame, "plda_samples")
+def labelled_superpixels(frame, n_segments=1600):
+    """Features (m×506), majority ground-truth class (−1 none), its share and the size of every superpixel
+    of one labelled frame."""
+    labels = _frame_labels(frame, "labelled_superpixels")
     superpixels, m = slic_superpixels(frame.image, n_segments=n_segments)
     centroids, size = superpixel_centroids(superpixels, m), superpixel_sizes(superpixels, m)
     features = superpixel_features(frame.image, superpixels, m, centroids, size)
     majority, share = superpixel_majority(labels, superpixels, m, N_CLASSES, ignore=UNLABELLED)
+    return features, majority, share, size
+
+
+def plda_samples(frame, n_segments=1600, min_share=0.5):
+    """Features (n×506) and majority labels (n,) of the superpixels of one labelled frame whose
+    majority class covers at least `min_share` of their pixels."""
+    features, majority, share, _ = labelled_superpixels(frame, n_segments)
     keep = (majority >= 0) & (share >= min_share)
     return features[keep], majority[keep]
 
