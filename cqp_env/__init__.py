@@ -1,7 +1,7 @@
 """cqp-env: online learning of a laser-constrained CRF's parameters on driving scenes, as a Gymnasium environment."""
 from gymnasium.envs.registration import register, registry
 
-from cqp_env.crf.problem import FrameProblem
+from cqp_env.problem import FrameProblem
 
 __all__ = ["FrameProblem"]
 __version__ = "0.1.0"

@@ -42,7 +42,7 @@ class FrameSource:
 
     def load(self, position: int):
         """(FrameProblem, pixel labels or None) of the frame at `position`."""
-        from cqp_env.crf.problem import FrameProblem  # noqa: PLC0415
+        from cqp_env.problem import FrameProblem  # noqa: PLC0415
 
         if not 0 <= position < self.frames:
             raise IndexError(f"source {self.spec}: frame {position} outside 0..{self.frames - 1}")

@@ -4,8 +4,8 @@ import pytest
 from sklearn.metrics import accuracy_score, precision_recall_fscore_support
 
 from cqp_env.classes import CLASS_NAMES, UNLABELLED
-from cqp_env.crf.problem import FrameProblem
 from cqp_env.metrics import MACRO_CLASSES, confusion_matrix, frame_metrics, scores
+from cqp_env.problem import FrameProblem
 
 
 def _problem(m, gt, size, agree=None, superpixels=None):

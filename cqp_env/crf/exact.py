@@ -11,7 +11,7 @@ import numpy as np
 from cqp_env.classes import N_CLASSES
 from cqp_env.crf.model import label_matrices, objective
 from cqp_env.crf.reduction import reduce_problem
-from cqp_env.crf.solve import Solution
+from cqp_env.problem import Solution
 
 MAX_NODES = 10
 _INNER = 5           # nodes scored as one broadcast tensor

@@ -18,8 +18,8 @@ import maxflow
 import numpy as np
 
 from cqp_env.classes import N_CLASSES
-from cqp_env.crf.model import label_matrices, objective, pairwise_potentials, weighted_unary
-from cqp_env.crf.solve import Solution
+from cqp_env.crf.model import label_matrices, labelling_solution, objective, pairwise_potentials, weighted_unary
+from cqp_env.problem import Solution
 
 ENERGY_TOLERANCE = 1e-9  # relative: a move must lower the energy by more than float noise to count
 
@@ -75,4 +75,4 @@ def alpha_expansion(problem, theta, pairwise: str = "constant", cliques=None, ma
             if value < current - ENERGY_TOLERANCE * (1.0 + abs(current)):
                 labels, current, improved = proposal, value, True
         converged = not improved
-    return Solution.of_labels(problem, theta, labels, pairwise, cycles, converged)
+    return labelling_solution(problem, theta, labels, pairwise, cycles, converged)

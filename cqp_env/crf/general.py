@@ -16,7 +16,7 @@ from scipy.optimize import Bounds, LinearConstraint, minimize
 from cqp_env.classes import N_CLASSES
 from cqp_env.crf.model import label_matrices, objective
 from cqp_env.crf.reduction import reduce_problem, reduced_objective
-from cqp_env.crf.solve import Solution
+from cqp_env.problem import Solution
 
 OPTIMISERS = ("SLSQP", "trust-constr")
 

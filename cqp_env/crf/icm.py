@@ -9,7 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 from cqp_env.crf.conditional import LocalScores
-from cqp_env.crf.solve import Solution
+from cqp_env.crf.model import labelling_solution
+from cqp_env.problem import Solution
 
 GAIN_TOLERANCE = 1e-12  # relative: a change must beat the current score by more than float noise
 
@@ -33,4 +34,4 @@ def icm(problem, theta, pairwise: str = "constant", max_iter: int = 100) -> Solu
             labels[nodes[gain]] = best[gain]
             changed += int(gain.sum())
         converged = changed == 0
-    return Solution.of_labels(problem, theta, labels, pairwise, sweeps, converged)
+    return labelling_solution(problem, theta, labels, pairwise, sweeps, converged)

@@ -14,7 +14,7 @@ import scipy.sparse as sp
 
 from cqp_env.classes import theta_parts
 from cqp_env.crf.model import label_matrices, objective, pairwise_potentials, weighted_unary
-from cqp_env.crf.solve import Solution
+from cqp_env.problem import Solution
 
 
 def lbp(problem, theta, pairwise: str = "constant", damping: float = 0.5, max_iter: int = 100,

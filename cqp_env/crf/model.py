@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from cqp_env.classes import N_CLASSES, theta_parts
+from cqp_env.problem import Solution
 
 PAIRWISE_FORMS = ("contrast", "constant")
 CONSTANT_SAME, CONSTANT_DIFF = 1.0, 0.01  # Eq. 4.2
@@ -70,6 +71,12 @@ def objective(problem, theta, labels, constrained: bool = True, pairwise: str = 
     li, lj = labels[problem.edges[:, 0]], labels[problem.edges[:, 1]]
     pair = (same * a[li, lj] + diff * b[li, lj]).sum()
     return float(unary + pair)
+
+
+def labelling_solution(problem, theta, labels, pairwise, iterations, converged=True) -> Solution:
+    """A discrete method's answer: one-hot μ and the (unconstrained) objective of its labelling."""
+    return Solution(labels=labels, mu=np.eye(N_CLASSES)[labels], iterations=iterations, converged=converged,
+                    objective=objective(problem, theta, labels, constrained=False, pairwise=pairwise))
 
 
 def relaxed_objective(problem, theta, mu, pairwise: str = "constant") -> float:

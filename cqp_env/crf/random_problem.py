@@ -16,7 +16,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from cqp_env.classes import GROUND, N_CLASSES, PEDESTRIAN, SKY, UNKNOWN, VEHICLE
-from cqp_env.crf.problem import FrameProblem
+from cqp_env.problem import FrameProblem
 
 IMAGE_WIDTH, IMAGE_HEIGHT = 1242, 375
 # class weights of a region by the height band of its seed: top, middle and bottom third of the image

@@ -2,12 +2,10 @@
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass
 
 import numpy as np
 
-from cqp_env.classes import N_CLASSES
-from cqp_env.crf.model import objective
+from cqp_env.problem import Solution
 
 # method name -> "module:function" inside cqp_env.crf; each function takes
 # (problem, theta, pairwise=..., **options) and returns a Solution.
@@ -21,23 +19,6 @@ METHODS = {
     "lbp": "lbp:lbp",
     "hop": "hop:hop",
 }
-
-
-@dataclass
-class Solution:
-    """A labelling of the m superpixels with its soft assignment μ (m×7), objective (Eq. 4.4a) and iteration count."""
-
-    labels: np.ndarray
-    mu: np.ndarray
-    objective: float
-    iterations: int
-    converged: bool = True
-
-    @classmethod
-    def of_labels(cls, problem, theta, labels, pairwise, iterations, converged=True) -> "Solution":
-        """A discrete method's answer: one-hot μ and the (unconstrained) objective of its labelling."""
-        return cls(labels=labels, mu=np.eye(N_CLASSES)[labels], iterations=iterations, converged=converged,
-                   objective=objective(problem, theta, labels, constrained=False, pairwise=pairwise))
 
 
 def solve(problem, theta, method: str = "cqp", pairwise: str = "constant", **options) -> Solution:

@@ -5,7 +5,7 @@ import numpy as np
 
 from cqp_env.classes import N_CLASSES
 from cqp_env.crf.model import objective
-from cqp_env.crf.solve import Solution
+from cqp_env.problem import Solution
 
 
 def solve_unary(problem, theta, pairwise: str = "constant") -> Solution:

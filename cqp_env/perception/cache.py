@@ -15,13 +15,13 @@ from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-from cqp_env.crf.problem import FrameProblem, ProblemError
 from cqp_env.perception.pipeline import (
     PIPELINE_VERSION,
     PerceptionModels,
     PerceptionSettings,
     prepare_frame,
 )
+from cqp_env.problem import FrameProblem, ProblemError
 from cqp_env.storage import write_text_atomic
 
 MANIFEST = "manifest.json"

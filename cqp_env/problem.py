@@ -1,7 +1,9 @@
-"""`FrameProblem`: one frame's CRF (unaries, graph, laser groups, reference labels), saved as pickle-free `.npz`.
+"""`FrameProblem`: one frame's CRF (unaries, graph, laser groups, reference labels), saved as pickle-free `.npz`,
+and `Solution`, a labelling of it.
 
 Everything the learning loop needs and nothing image-sized but the optional superpixel map. Every
-field is validated on construction and on load; an error names the field and what is wrong.
+field is validated on construction and on load; an error names the field and what is wrong. Both live
+below perception (which builds problems), the crf (which solves them) and the env (which streams them).
 """
 from __future__ import annotations
 
@@ -171,6 +173,17 @@ class FrameProblem:
             return cls(**kwargs)
         except ProblemError as error:
             raise ProblemError(f"{path}: {error}") from None
+
+
+@dataclass
+class Solution:
+    """A labelling of the m superpixels with its soft assignment μ (m×7), objective (Eq. 4.4a) and iteration count."""
+
+    labels: np.ndarray
+    mu: np.ndarray
+    objective: float
+    iterations: int
+    converged: bool = True
 
 
 def _check(condition, name, message):
