@@ -8,7 +8,9 @@ processes, at full resolution.
 Stage times come from FrameProblem.meta["timings"] of in-process runs after one warm-up frame (torch
 initialises on first use); each frame is also segmented by `skimage.segmentation.slic` (n_segments=1600,
 compactness=20, default threads: scikit-image is a test dependency), alternating with the preparation so
-that both see the same load. The frame rate is measured with warm worker processes, each preparing
+that both see the same load. `--passes` passes over the frames each give one ratio (whole preparation over
+scikit-image's SLIC, summed over the frames), reported as median and range over the passes; stage times are
+medians over every frame of every pass. The frame rate is measured with warm worker processes, each preparing
 its share of the frames (repeated `--repeat` times). `--untrained` times with randomly initialised models
 of the shipped architecture when the shipped model files are absent (the cost does not depend on the weights).
 """
@@ -66,7 +68,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--source", default=str(DEFAULT_SOURCE), help="source spec (default: the real KITTI object frames)")
     parser.add_argument("--frames", type=int, default=None, help="frames to use (default: all, at most 20)")
-    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--passes", type=int, default=5, help="passes over the frames in the stage timing")
+    parser.add_argument("--workers", type=int, default=2, help="worker processes of the frame-rate run (0: skip it)")
     parser.add_argument("--repeat", type=int, default=2, help="passes over the frames in the frame-rate run")
     parser.add_argument("--plda"), parser.add_argument("--fcn")
     parser.add_argument("--untrained", action="store_true", help="time with random-weight models of the shipped shapes")
@@ -83,25 +86,31 @@ def main():
     from skimage.segmentation import slic
 
     prepare_frame(source.frame(0), settings, models)  # warm-up
+    frames = [source.frame(i) for i in range(n)]
     rows, reference = [], []
-    for i in tqdm(range(n), desc="stage timing", unit="frame"):
-        frame = source.frame(i)
-        start = time.perf_counter()
-        slic(frame.image, n_segments=1600, compactness=20.0, start_label=0)
-        reference.append(time.perf_counter() - start)
-        problem = prepare_frame(frame, settings, models)
-        rows.append([problem.meta["timings"][s] for s in STAGES])
+    for _ in tqdm(range(args.passes), desc=f"stage timing, {n} frames a pass", unit="pass"):
+        for frame in frames:
+            start = time.perf_counter()
+            slic(frame.image, n_segments=1600, compactness=20.0, start_label=0)
+            reference.append(time.perf_counter() - start)
+            problem = prepare_frame(frame, settings, models)
+            rows.append([problem.meta["timings"][s] for s in STAGES])
     rows, reference = np.array(rows), np.array(reference)
     total = rows.sum(1)
-    print(f"source {source.identity}: {n} frames, image {frame.image.shape[1]}×{frame.image.shape[0]}, "
+    ratios = total.reshape(args.passes, n).sum(1) / reference.reshape(args.passes, n).sum(1)
+    print(f"source {source.identity}: {n} frames × {args.passes} passes, machine load average "
+          f"{os.getloadavg()[0]:.1f} at the end, image {frame.image.shape[1]}×{frame.image.shape[0]}, "
           f"~{len(frame.points)} points, m ≈ {problem.m}")
-    print(f"{'stage':<12}{'mean s':>9}{'median s':>10}{'share':>8}")
+    print(f"{'stage':<12}{'mean s':>9}{'median s':>10}{'share':>8}   (every frame of every pass)")
     for name, column in zip(STAGES, rows.T):
         print(f"{name:<12}{column.mean():>9.3f}{np.median(column):>10.3f}{column.sum() / total.sum():>8.1%}")
     print(f"{'total':<12}{total.mean():>9.3f}{np.median(total):>10.3f}")
     print(f"{'skimage SLIC':<12}{reference.mean():>9.3f}{np.median(reference):>10.3f}   (reference, same frames, same run)")
-    print(f"whole preparation / scikit-image SLIC alone = {total.sum() / reference.sum():.2f} (target ≤ 1); "
-          f"/ our SLIC stage = {total.sum() / rows[:, 0].sum():.2f}")
+    print(f"whole preparation / scikit-image SLIC alone = {np.median(ratios):.2f} median over {args.passes} passes, "
+          f"range {ratios.min():.2f}–{ratios.max():.2f} (target ≤ 1; per pass: {' '.join(f'{r:.2f}' for r in ratios)}); "
+          f"all passes pooled {total.sum() / reference.sum():.2f}; / our SLIC stage {total.sum() / rows[:, 0].sum():.2f}")
+    if args.workers < 1:
+        return
 
     positions = [i for _ in range(args.repeat) for i in range(n)]
     with ProcessPoolExecutor(args.workers, initializer=_start, initargs=(args.source, plda, fcn)) as pool:

@@ -18,6 +18,7 @@ from torch.nn import functional as F
 
 from cqp_env.classes import PEDESTRIAN, VEHICLE
 from cqp_env.perception.superpixels import superpixel_majority
+from cqp_env.perception.threads import torch_threads
 from cqp_env.storage import load_npz, save_npz
 
 # network output channel -> FrameProblem.fcn value
@@ -29,6 +30,7 @@ VOC_VEHICLE = (6, 7, 19)  # bus, car, train
 RGB_MEAN = np.array([0.485, 0.456, 0.406], dtype=np.float32)
 RGB_STD = np.array([0.229, 0.224, 0.225], dtype=np.float32)
 FORMAT_VERSION = 2
+INFERENCE_THREADS = 1  # torch intra-op threads for inference (see ForegroundFCN.logits)
 PRETRAINED_PATH = Path(__file__).parent / "models" / "fcn.npz"
 
 
@@ -111,13 +113,18 @@ class ForegroundFCN:
                 torch.manual_seed(seed)
             self.net = ForegroundNet(self.width).eval()
 
-    @torch.no_grad()
     def logits(self, image):
-        """Class scores (background, pedestrian, vehicle) upsampled to the image, 3×H×W tensor."""
+        """Class scores (background, pedestrian, vehicle) upsampled to the image, 3×H×W tensor.
+
+        Runs in one torch thread (INFERENCE_THREADS) whatever the process's setting (cqp_env.perception.threads):
+        two threads change the scores' last bits (≤ 4e-6), though not their argmax on the frames of
+        benchmarks/prepare_digest.py.
+        """
         image = _check_image(image)
         self.net.eval()
-        logits = self.net(image_tensor(downscale(image, self.scale)))
-        return F.interpolate(logits, size=image.shape[:2], mode="bilinear", align_corners=False)[0]
+        with torch.inference_mode(), torch_threads(INFERENCE_THREADS):
+            logits = self.net(image_tensor(downscale(image, self.scale)))
+            return F.interpolate(logits, size=image.shape[:2], mode="bilinear", align_corners=False)[0]
 
     def probabilities(self, image):
         """Softmax over (background, pedestrian, vehicle) at full resolution, 3×H×W float32."""
@@ -211,12 +218,14 @@ def superpixel_vote(foreground, superpixels, m, min_share=0.5):
     foreground = np.asarray(foreground)
     if foreground.shape != superpixels.shape:
         raise ValueError(f"foreground map must have the superpixel map's shape {superpixels.shape}, got {foreground.shape}")
-    valid = np.isin(foreground, OUTPUT_CLASSES)
-    if not valid.all():
-        raise ValueError(f"foreground map must hold −1, 0 or 5, got {np.unique(foreground[~valid])[:5].tolist()}")
-    lookup = np.zeros(int(OUTPUT_CLASSES.max()) + 2, np.int64)
+    lookup = np.full(int(OUTPUT_CLASSES.max()) + 2, -1, np.int64)  # class + 1 -> output channel, −1 invalid
     lookup[OUTPUT_CLASSES.astype(np.int64) + 1] = np.arange(N_OUTPUTS)
-    index = lookup[foreground.astype(np.int64) + 1]
+    shifted = foreground.astype(np.int64) + 1
+    in_range = (shifted >= 0) & (shifted < len(lookup))
+    index = lookup[np.where(in_range, shifted, 0)]
+    invalid = ~in_range | (index < 0)
+    if invalid.any():
+        raise ValueError(f"foreground map must hold −1, 0 or 5, got {np.unique(foreground[invalid])[:5].tolist()}")
     majority, share = superpixel_majority(index, superpixels, m, N_OUTPUTS)
     vote = OUTPUT_CLASSES[np.maximum(majority, 0)].astype(np.int64)
     vote[share < min_share] = -1

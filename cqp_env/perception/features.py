@@ -65,28 +65,33 @@ def box_pixel_indices(centroids, shape, box=BOX):
     return (top * width + left)[:, None] + offsets[None, :]
 
 
-def _box_histograms(bin_index, weights, boxes, n_bins):
-    """Histograms (m × channels·n_bins) of per-pixel bins over each box; bin_index (small ints), weights are P×C."""
-    m = len(boxes)
-    n_channels = bin_index.shape[1]
-    # one code per pixel and channel, channel·n_bins + bin, gathered as int32 (a quarter of int64's traffic)
-    codes = (bin_index + np.arange(n_channels, dtype=np.int32) * n_bins).astype(np.int32)
-    rows = np.arange(m, dtype=np.int32)[:, None, None] * (n_channels * n_bins)
-    hist = np.bincount((codes[boxes] + rows).ravel(), weights=None if weights is None else weights[boxes].ravel(),
-                       minlength=m * n_channels * n_bins)
+def _box_histograms(bin_index, weights, n_bins):
+    """Histograms (m × channels·n_bins) over each box of per-pixel bins (small ints) and weights, both channels × m × box².
+
+    np.bincount adds each bin's pixels in raster order within the box, whatever the layout of the channels.
+    """
+    n_channels, m, _ = bin_index.shape
+    offsets = (np.arange(m, dtype=np.int32)[None, :, None] * n_channels
+               + np.arange(n_channels, dtype=np.int32)[:, None, None]) * n_bins  # code: (box·C + channel)·bins + bin
+    codes = (bin_index + offsets).ravel()
+    hist = np.bincount(codes, weights=None if weights is None else weights.ravel(), minlength=m * n_channels * n_bins)
     return hist.reshape(m, n_channels, n_bins)
 
 
 def texture_features(image, centroids):
     """Gradient-magnitude and orientation histograms over the 15×15 box at each centroid (m×150 each)."""
     magnitude, orientation = rgb_gradients(image)
-    flat_magnitude = magnitude.reshape(-1, 3)
-    magnitude_bin = np.minimum((flat_magnitude * (N_BINS / MAGNITUDE_MAX)).astype(np.int32), N_BINS - 1)
-    # floor by truncation: the scaled orientations are ≥ 0.5
-    orientation_bin = (orientation.reshape(-1, 3) * (N_BINS / np.pi) + 0.5).astype(np.int32) % N_BINS
     boxes = box_pixel_indices(centroids, image.shape[:2])
-    mag_hist = _box_histograms(magnitude_bin, None, boxes, N_BINS) / boxes.shape[1]
-    ori_hist = _box_histograms(orientation_bin, flat_magnitude, boxes, N_BINS)
+    # each channel's plane gathered at the boxes' pixels (3 × m × box² float32) and binned there: a gather of
+    # 4-byte items is several times faster than one of 3-channel pixels, and bins only the boxes' pixels
+    magnitude = np.stack([np.take(plane, boxes) for plane in cv2.split(magnitude)])
+    orientation = np.stack([np.take(plane, boxes) for plane in cv2.split(orientation)])
+    magnitude_bin = np.minimum((magnitude * (N_BINS / MAGNITUDE_MAX)).astype(np.int32), N_BINS - 1)
+    # floor by truncation (the scaled orientations are ≥ 0.5), then bin N_BINS wrapped to 0 (it was % N_BINS)
+    orientation_bin = (orientation * (N_BINS / np.pi) + 0.5).astype(np.int32)
+    orientation_bin[orientation_bin == N_BINS] = 0
+    mag_hist = _box_histograms(magnitude_bin, None, N_BINS) / boxes.shape[1]
+    ori_hist = _box_histograms(orientation_bin, magnitude, N_BINS)
     total = ori_hist.sum(axis=2, keepdims=True)
     ori_hist = np.divide(ori_hist, total, out=np.zeros_like(ori_hist), where=total > 1e-9)
     m = len(centroids)

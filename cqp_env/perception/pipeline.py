@@ -22,6 +22,7 @@ from cqp_env.perception.ground import GroundPlane, GroundPlaneError, fit_ground_
 from cqp_env.perception.projection import ImageProjection, project_to_image
 from cqp_env.perception.references import agree_labels, differ_sets
 from cqp_env.perception.superpixels import slic_superpixels, superpixel_centroids, superpixel_majority, superpixel_sizes
+from cqp_env.perception.threads import blas_threads
 from cqp_env.perception.unary import fuse_unaries
 from cqp_env.problem import FrameProblem
 
@@ -178,11 +179,16 @@ class LaserConstraints:
 
 def laser_constraints(frame, superpixels: np.ndarray, m: int, settings: PerceptionSettings) -> LaserConstraints:
     """Ground plane of the whole scan, Euclidean clusters of the non-ground points seen by the camera,
-    and their association with the superpixels."""
+    and their association with the superpixels.
+
+    RANSAC's products run in one BLAS thread (cqp_env.perception.threads; the same bits as two here).
+    pLDA's product is left at the default: two threads change its last bits.
+    """
     points = frame.points[np.linalg.norm(frame.points[:, :3], axis=1) <= settings.max_range]
     try:
-        plane = fit_ground_plane(points, settings.ground_distance, settings.ground_height,
-                                 settings.ground_height_tolerance, settings.ground_max_tilt_deg, seed=settings.seed)
+        with blas_threads(1):
+            plane = fit_ground_plane(points, settings.ground_distance, settings.ground_height,
+                                     settings.ground_height_tolerance, settings.ground_max_tilt_deg, seed=settings.seed)
     except GroundPlaneError as error:
         if not settings.ground_fallback:
             raise GroundPlaneError(f"frame {frame.drive}#{frame.index}: {error}") from None

@@ -30,10 +30,11 @@ def slic_superpixels(image, n_segments=1600, compactness=20.0, sigma=1.0, min_si
                                              ruler=float(compactness))
     slic.iterate(int(max_num_iter))
     slic.enforceLabelConnectivity(int(round(100 * min_size_factor)))
-    segments = slic.getLabels()
-    _, contiguous = np.unique(segments, return_inverse=True)
-    contiguous = contiguous.reshape(segments.shape).astype(np.int32)
-    return contiguous, int(contiguous.max()) + 1
+    segments = slic.getLabels()  # ids 0..K−1 with gaps where segments were merged
+    # each id's rank among the ids present (as np.unique's inverse, without sorting the 466k pixels)
+    present = np.bincount(segments.ravel()) > 0
+    rank = (np.cumsum(present) - 1).astype(np.int32)
+    return rank[segments], int(np.count_nonzero(present))
 
 
 def superpixel_sizes(superpixels, m):
@@ -61,12 +62,18 @@ def superpixel_majority(values, superpixels, m, n_values, ignore=None):
     flat = superpixels.ravel()
     if values.shape != flat.shape:
         raise ValueError(f"values must have the superpixel map's shape {superpixels.shape}, got {np.shape(values)}")
-    counted = np.ones(values.shape, bool) if ignore is None else values != ignore
-    bad = counted & ((values < 0) | (values >= n_values))
-    if bad.any():
-        raise ValueError(f"values must lie in 0..{n_values - 1} (or be {ignore}), found {np.unique(values[bad])[:5].tolist()}")
-    counts = np.bincount(flat[counted] * n_values + values[counted].astype(np.int64),
-                         minlength=m * n_values)[:m * n_values].reshape(m, n_values)
+    if ignore is None:  # every pixel counted: no masks to build (a third of the time on a KITTI frame)
+        if len(values) and (values.min() < 0 or values.max() >= n_values):
+            bad = (values < 0) | (values >= n_values)
+            raise ValueError(f"values must lie in 0..{n_values - 1}, found {np.unique(values[bad])[:5].tolist()}")
+        codes = flat.astype(np.int64) * n_values + values
+    else:
+        counted = values != ignore
+        bad = counted & ((values < 0) | (values >= n_values))
+        if bad.any():
+            raise ValueError(f"values must lie in 0..{n_values - 1} (or be {ignore}), found {np.unique(values[bad])[:5].tolist()}")
+        codes = flat[counted] * n_values + values[counted].astype(np.int64)
+    counts = np.bincount(codes, minlength=m * n_values)[:m * n_values].reshape(m, n_values)
     majority = counts.argmax(1)
     top = counts[np.arange(m), majority]
     majority[top == 0] = -1
