@@ -9,6 +9,8 @@
     nice -n 10 .venv/bin/python benchmarks/loss_alignment.py --part differ        # α_ground 8 → 0.47, ~90 s
     nice -n 10 .venv/bin/python benchmarks/loss_alignment.py --part floor         # Θ ≥ 0.05 projection, ~60 s
     nice -n 10 .venv/bin/python benchmarks/loss_alignment.py --part simulated     # (b) on 4 prepared simulated frames
+    nice -n 10 .venv/bin/python benchmarks/loss_alignment.py --part calibration --cache-dir out/loss-alignment \
+        --json out/loss-alignment.json   # the test stand-ins on calibration worlds, both readings of reg, ~10 min
 
 Terms are taken apart by weights: l_agree with only λ, l_differ with only α, l_laser with only λ_l (all
 on the CQP, so l_laser is 0 by construction), reg = ‖exp Θ‖²; accuracy is the CQP labelling's
@@ -23,7 +25,7 @@ from scipy.stats import spearmanr
 from tqdm import tqdm
 
 from cqp_env.crf import LossWeights, loss, loss_and_grad, random_problem, solve
-from cqp_env.metrics import frame_metrics
+from cqp_env.metrics import frame_metrics, mean_interval
 
 TABLE = LossWeights()
 ZERO = (0.0,) * 7
@@ -293,19 +295,124 @@ def part_simulated(frames=4, cache_dir=None):
     part_perturbation(problems, samples=60, label="simulated urban-traffic frames")
 
 
+STAND_INS = ("drive-0093", "drive-0071", "drive-0095", "drive-0038", "drive-0021", "drive-0043", "drive-0059")
+READINGS = {"step": 1.0, "window": 0.1}  # share of reg·‖exp Θ‖² in a per-frame step: all of it, or 1/B at B = 10
+
+
+def prepared_world(profile, world, frames, cache_dir):
+    """The first `frames` prepared frames of one world of a stand-in (cached under cache_dir)."""
+    from cqp_env.crf import FrameProblem  # noqa: PLC0415
+    from cqp_env.perception.cache import prepare_source  # noqa: PLC0415
+
+    paths = prepare_source(f"synthetic:{profile}?frames={frames}&seed={world}", cache_dir, workers=1, progress=False)
+    return [FrameProblem.load(path) for path in paths]
+
+
+def cosine(a, b) -> float:
+    """Cosine of the angle between two gradients (0 when either is 0)."""
+    norm = np.linalg.norm(a) * np.linalg.norm(b)
+    return float(a @ b / norm) if norm > 0 else 0.0
+
+
+def world_alignment(problems, samples, steps, seed):
+    """One world's figures: the per-frame loss terms at Θ = 1, each term's Spearman ρ against accuracy over
+    `samples` Θ = exp(0.5·N(0, 1)), the cosine of each term's gradient at Θ = 1 with the oracle surrogate's
+    (+1: descending the term is descending towards the ground truth), and, per reading of the regulariser,
+    the accuracy and macro F1 the loss's local fit from Θ = 1 (cqp_env.oracle.loss_oracle) reaches."""
+    from cqp_env.oracle import OracleBudget, loss_oracle, score, surrogate, surrogate_problem  # noqa: PLC0415
+
+    n, one = len(problems), np.ones(21)
+    at_one = terms(problems, one)
+    out = {"frozen_accuracy": at_one["accuracy"], "frozen_macro_f1": score(problems, one)[1],
+           **{f"{c}_per_frame": at_one[c] / n for c in ("l_agree", "l_differ", "data")}}
+    for reading, share in READINGS.items():
+        out[f"reg_share_{reading}"] = share * at_one["reg"] / (at_one["data"] / n + share * at_one["reg"])
+    rng = np.random.default_rng(seed)
+    rows = [terms(problems, t) for t in tqdm(np.exp(rng.normal(0, 0.5, (samples, 21))), desc="Θ samples", leave=False)]
+    for row in rows:  # the per-frame step's loss under each reading
+        row.update({f"total_{r}": row["data"] / n + share * row["reg"] for r, share in READINGS.items()})
+    accuracy = np.array([r["accuracy"] for r in rows])
+    for c in ("l_agree", "l_differ", "data", "reg", *(f"total_{r}" for r in READINGS)):
+        out[f"rho_{c}"] = float(spearmanr([r[c] for r in rows], accuracy)[0])
+    truth_grad = surrogate([surrogate_problem(p) for p in problems], one)[1]
+    grads = {name: loss_and_grad(problems, one, weights=w)[1] / n for name, w in TERMS.items() if name != "l_laser"}
+    grads["reg"] = 2.0 * np.exp(2.0 * one)
+    for name, g in grads.items():
+        out[f"cos_{name}"] = cosine(g, truth_grad)
+    for reading, share in READINGS.items():
+        weights = LossWeights(reg=share)  # the env's per-frame loss with this share of the regulariser
+        out[f"cos_total_{reading}"] = cosine(grads["l_agree"] + grads["l_differ"] + share * grads["reg"], truth_grad)
+        fit = loss_oracle(problems, weights, budget=OracleBudget(fit_frames=n, batch=min(3, n), steps=steps), seed=seed)
+        out[f"fit_{reading}_accuracy"] = fit.accuracy - at_one["accuracy"]
+        out[f"fit_{reading}_macro_f1"] = fit.macro_f1 - out["frozen_macro_f1"]
+        out[f"fit_{reading}_theta"] = fit.theta.round(3).tolist()
+    return out
+
+
+SUMMARY = [("frozen_accuracy", "acc Θ=1"), ("fit_step_accuracy", "Δacc step"), ("fit_window_accuracy", "Δacc win"),
+           ("fit_step_macro_f1", "ΔF1 step"), ("fit_window_macro_f1", "ΔF1 win"), ("l_agree_per_frame", "l_agree"),
+           ("l_differ_per_frame", "l_differ"), ("reg_share_step", "reg% step"), ("reg_share_window", "reg% win"),
+           ("rho_l_agree", "ρ agree"), ("rho_l_differ", "ρ differ"), ("rho_total_step", "ρ tot step"),
+           ("rho_total_window", "ρ tot win"), ("cos_l_agree", "cos agree"), ("cos_l_differ", "cos differ"),
+           ("cos_reg", "cos reg"), ("cos_total_step", "cos step"), ("cos_total_window", "cos win")]
+
+
+def print_summary(results):
+    """Mean ± 95 % interval over worlds per stand-in, then over every (stand-in, world)."""
+    print(f"\n{'':>12}" + "".join(f"{label:>16}" for _, label in SUMMARY))
+    groups = {profile: [r for r in results if r["profile"] == profile] for profile in dict.fromkeys(r["profile"] for r in results)}
+    groups["all"] = results
+    for name, rows in groups.items():
+        cells = [mean_interval([r[key] for r in rows]) for key, _ in SUMMARY]
+        print(f"{name:>12}" + "".join(f"{mean:>9.3f} ±{half:.3f}" for mean, half in cells))
+
+
+def part_calibration(cache_dir=None, stand_ins=STAND_INS, worlds=(2000, 2010, 2020), frames=6, samples=40,
+                     steps=100, json_path=None):
+    """The study on the frozen world and models: prepared frames of the test stand-ins in calibration worlds
+    (DESIGN: 2000–2999), figures per world (world_alignment) and their mean over worlds."""
+    import json  # noqa: PLC0415
+
+    from cqp_env.storage import write_text_atomic  # noqa: PLC0415
+
+    with tempfile.TemporaryDirectory() as scratch:
+        results = []
+        for profile in stand_ins:
+            for world in tqdm(worlds, desc=profile, leave=False):
+                problems = prepared_world(profile, world, frames, cache_dir or scratch)
+                results.append({"profile": profile, "world": world, "frames": frames,
+                                **world_alignment(problems, samples, steps, seed=world)})
+                print(f"{profile} world {world}: " + ", ".join(f"{label} {results[-1][key]:+.3f}" for key, label in SUMMARY))
+    print_summary(results)
+    if json_path:
+        write_text_atomic(json_path, json.dumps({"worlds": list(worlds), "frames": frames, "samples": samples,
+                                                 "steps": steps, "readings": READINGS, "results": results}, indent=1))
+
+
 PARTS = {"scaling": part_scaling, "perturbation": part_perturbation, "probes": part_probes,
          "trajectories": part_trajectories, "reg": part_reg, "differ": part_differ, "sweep": part_sweep,
-         "floor": part_floor, "simulated": part_simulated}
+         "floor": part_floor, "simulated": part_simulated, "calibration": part_calibration}
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--part", choices=sorted(PARTS), nargs="+", default=["scaling", "probes"])
     parser.add_argument("--cache-dir", help="keep the prepared simulated frames here (default: a temporary folder)")
+    parser.add_argument("--stand-ins", nargs="+", default=list(STAND_INS), help="calibration: stand-in profiles")
+    parser.add_argument("--worlds", type=int, nargs="+", default=[2000, 2010, 2020],
+                        help="calibration: world seeds (DESIGN's calibration range 2000–2999)")
+    parser.add_argument("--frames", type=int, default=6, help="calibration: prepared frames per world")
+    parser.add_argument("--json", help="calibration: write every world's figures to this file")
     args = parser.parse_args()
+    bad = [w for w in args.worlds if not 2000 <= w <= 2999]
+    if bad or args.frames < 1:
+        parser.error(f"--worlds must lie in the calibration range 2000–2999 (got {bad}) and --frames be ≥ 1")
+    options = {"simulated": {"cache_dir": args.cache_dir},
+               "calibration": {"cache_dir": args.cache_dir, "stand_ins": args.stand_ins, "worlds": args.worlds,
+                               "frames": args.frames, "json_path": args.json}}
     for part in args.part:
         started = time.perf_counter()
-        PARTS[part](**({"cache_dir": args.cache_dir} if part == "simulated" else {}))
+        PARTS[part](**options.get(part, {}))
         print(f"[{part}: {time.perf_counter() - started:.0f} s]")
 
 
