@@ -70,6 +70,7 @@ import numpy as np
 from gymnasium import spaces
 
 from cqp_env.classes import N_CLASSES, N_THETA, initial_theta
+from cqp_env.crf import LossWeights, loss, loss_and_grad, solve_relaxed
 from cqp_env.metrics import frame_metrics
 from cqp_env.scenarios import ENV_CHOICES, EnvOptions, load_scenario
 from cqp_env.stream import ScenarioStream
@@ -87,7 +88,6 @@ class SegmentationStream(gym.Env):
         self.record_timing = bool(record_timing)
         self.options = _options(self.scenario.env, options)
         self.cache_dir = cache_dir
-        from cqp_env.crf import LossWeights  # noqa: PLC0415
 
         self.loss_weights = LossWeights.from_mapping(self.options.loss_weights)  # validated now, not at the first step
         o = self.options
@@ -204,7 +204,6 @@ class SegmentationStream(gym.Env):
         """Loss and gradient on the window's next frame; the observation the learner answers."""
         frame = self.window[self.order[self.position]]
         self.current_stream_frame = frame
-        from cqp_env.crf import loss_and_grad  # noqa: PLC0415 - torch import only when stepping
 
         start = time.perf_counter()
         loss, grad = loss_and_grad([frame.problem], self.theta, gradient=self.options.gradient,
@@ -254,7 +253,6 @@ class SegmentationStream(gym.Env):
                 "frames_since_switch": frame.frames_since_switch, "segment_time": 0.0}
         if frame.index % self.options.eval_every:
             return info
-        from cqp_env.crf import solve_relaxed  # noqa: PLC0415 - the CQP's labels, without solve()'s discrete objective
 
         start = time.perf_counter()
         solution = solve_relaxed(frame.problem, self.theta, pairwise=self.options.pairwise,
@@ -268,8 +266,6 @@ class SegmentationStream(gym.Env):
         return info
 
     def _loss(self, problem) -> float:
-        from cqp_env.crf import loss  # noqa: PLC0415
-
         return loss([problem], self.theta, weights=self.loss_weights, pairwise=self.options.pairwise,
                     iterations=self.options.iterations)
 

@@ -9,14 +9,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from cqp_env.perception.cache import load_prepared, prepare_source
+from cqp_env.problem import FrameProblem
+from cqp_env.sources.kitti import RawDrive, read_label_image
+from cqp_env.sources.spec import SourceSpec, open_source
+
 
 class FrameSource:
     """The first `frames` CRF problems of one source spec, loaded from the perception cache on access."""
 
     def __init__(self, spec, frames: int, seed: int = 0, cache_dir=None, progress: bool = True):
-        from cqp_env.perception.cache import load_prepared, prepare_source  # noqa: PLC0415
-        from cqp_env.sources.spec import SourceSpec, open_source  # noqa: PLC0415
-
         self.spec = spec = SourceSpec.parse(spec)
         self.source_spec = None  # the spec of the underlying frames (None for a prepared folder)
         self._opened = None
@@ -42,8 +44,6 @@ class FrameSource:
 
     def load(self, position: int):
         """(FrameProblem, pixel labels or None) of the frame at `position`."""
-        from cqp_env.problem import FrameProblem  # noqa: PLC0415
-
         if not 0 <= position < self.frames:
             raise IndexError(f"source {self.spec}: frame {position} outside 0..{self.frames - 1}")
         problem = FrameProblem.load(self.paths[position]) if self.paths is not None else self._problems[position]
@@ -51,8 +51,6 @@ class FrameSource:
 
     def _pixel_labels(self, position: int, problem):
         """The label image of a KITTI raw drive frame (H×W uint8, 255 = none), or None when it has none."""
-        from cqp_env.sources.kitti import RawDrive, read_label_image  # noqa: PLC0415
-
         if self.spec.kind != "kitti" or problem.superpixels is None:
             return None
         source = self._source()
@@ -62,8 +60,6 @@ class FrameSource:
         return read_label_image(path, problem.superpixels.shape) if path.exists() else None
 
     def _source(self):
-        from cqp_env.sources.spec import open_source  # noqa: PLC0415
-
         if self._opened is None:
             self._opened = open_source(self.source_spec)
         return self._opened

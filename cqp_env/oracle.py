@@ -31,10 +31,12 @@ import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
+from tqdm import tqdm
 
 import learners
 from cqp_env.classes import N_CLASSES, N_THETA, UNKNOWN, UNLABELLED, initial_theta
 from cqp_env.crf import LossWeights, loss, loss_and_grad, solve_relaxed
+from cqp_env.env import SegmentationStream
 from cqp_env.metrics import scores
 
 
@@ -223,10 +225,6 @@ def _mean(values) -> float:
 def scenario_oracles(scenario, seed=0, env_options=None, cache_dir=None, budget=None, progress=True) -> dict:
     """The oracle file of one scenario and run seed (docs/oracle.md): per segment, Θ = 1, the oracle and the
     loss oracle, on the frames the env streams for that seed (the env's own ScenarioStream)."""
-    from tqdm import tqdm  # noqa: PLC0415
-
-    from cqp_env.env import SegmentationStream  # noqa: PLC0415
-
     budget = budget or OracleBudget()
     env = SegmentationStream(scenario, cache_dir=cache_dir, **(env_options or {}))
     env.reset(seed=int(seed))

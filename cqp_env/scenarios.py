@@ -39,6 +39,8 @@ from pathlib import Path
 
 import yaml
 
+import learners
+from cqp_env.crf import LossWeights, random_problem
 from cqp_env.metrics import SUMMARY_METRICS
 from cqp_env.sources.spec import KINDS, SourceSpec, SourceSpecError
 
@@ -398,8 +400,6 @@ def _source_spec(value, path, reader: _Reader, base: Path) -> SourceSpec:
 
 def knob_defaults() -> dict:
     """random_problem's keyword defaults (None where the default is a computed vector)."""
-    from cqp_env.crf import random_problem  # noqa: PLC0415 - the crf is imported only when problems are used
-
     return {name: p.default for name, p in inspect.signature(random_problem).parameters.items()
             if p.default is not inspect.Parameter.empty}
 
@@ -418,7 +418,6 @@ def _knobs(value, path, reader: _Reader) -> dict:
     """random_problem knobs: names must be parameters of cqp_env.crf.random_problem."""
     if not isinstance(value, dict):
         reader.fail(path, "must be a mapping of random_problem knobs", value)
-    from cqp_env.crf import random_problem  # noqa: PLC0415 - the crf is imported only when problems are used
 
     parameters = inspect.signature(random_problem).parameters
     takes_any = any(p.kind == p.VAR_KEYWORD for p in parameters.values())
@@ -468,7 +467,6 @@ def _loss_weights(value, path, reader: _Reader) -> dict:
     """Loss weights (Table 4.1): keys must be fields of cqp_env.crf.LossWeights; values numbers or lists."""
     if not isinstance(value, dict):
         reader.fail(path, "must be a mapping of LossWeights fields", value)
-    from cqp_env.crf import LossWeights  # noqa: PLC0415
 
     allowed = set(LossWeights.__dataclass_fields__)
     for key, weight in value.items():
@@ -484,8 +482,6 @@ def _loss_weights(value, path, reader: _Reader) -> dict:
 
 def _check_learner(spec, path, reader: _Reader):
     """A learner spec is NAME or NAME:k=v,...; NAME must be one of learners.available()."""
-    import learners  # noqa: PLC0415
-
     name = spec.split(":", 1)[0]
     if name not in learners.available():
         hint = learners.did_you_mean(name, learners.available())

@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+from cqp_env.crf import random_problem
+from cqp_env.frame_sources import FrameSource
 from cqp_env.scenarios import Scenario, knob_defaults
 
 
@@ -103,8 +105,6 @@ class ScenarioStream:
                 self._source(k)
 
     def _problem(self, k: int, j: int):
-        from cqp_env.crf import random_problem  # noqa: PLC0415 - crf loads torch; only problem streams need it
-
         segment = self.scenario.segments[k]
         knobs = dict(segment.knobs)
         if j < segment.blend:
@@ -136,8 +136,6 @@ class ScenarioStream:
                           stacklevel=2)
             self.substitutions.append((segment.name, str(segment.spec), str(segment.stand_in)))
         if key not in self._sources:
-            from cqp_env.frame_sources import FrameSource  # noqa: PLC0415 - perception is heavy
-
             readers = [i for i in range(len(self.scenario.segments)) if self._source_key(i) == key]
             needed = max(self._frames_needed(i) for i in readers)
             self._sources[key] = FrameSource(key[0], frames=needed, seed=key[1], cache_dir=self.cache_dir)

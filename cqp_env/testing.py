@@ -18,6 +18,11 @@ from pathlib import Path
 
 import numpy as np
 
+import learners
+from cqp_env.env import SegmentationStream
+from cqp_env.runner import run_episode, summarise
+from cqp_env.scenarios import load_scenario
+
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 METRICS = ("recovery", "accuracy", "macro_f1", "loss")
 
@@ -33,8 +38,6 @@ def resolve_scenario(scenario):
 
 def _learner(spec):
     """A fresh learner from a spec string, a `learners.Learner` (copied) or a zero-argument factory."""
-    import learners  # noqa: PLC0415
-
     if isinstance(spec, str):
         return learners.make_from_spec(spec)
     if isinstance(spec, learners.Learner):
@@ -101,10 +104,6 @@ def compare_learners(learners, scenario, seeds=(0, 1, 2), within=None, env_optio
     ``learners``: spec strings (``"adagrad:lr=0.05"``), `learners.Learner` instances (copied per run) or
     factories, as a list or a mapping label -> learner. ``env_options`` override the scenario's ``env``.
     """
-    from cqp_env.env import SegmentationStream  # noqa: PLC0415
-    from cqp_env.runner import run_episode, summarise  # noqa: PLC0415
-    from cqp_env.scenarios import load_scenario  # noqa: PLC0415
-
     spec = load_scenario(resolve_scenario(scenario))
     if not spec.switch_frames():
         raise ValueError(f"scenario {spec.name!r} has no switch to recover from")

@@ -107,5 +107,6 @@ def test_benchmark_script_and_compare_command_are_wired():
     args = bench.build_parser().parse_args(["--sizes", "50", "100", "--repeats", "2"])
     assert args.sizes == [50, 100] and args.repeats == 2
     from cqp_env.cli import COMMANDS, build_parser
-    assert COMMANDS["compare"] == "compare"
+    from cqp_env.commands import compare as compare_command
+    assert COMMANDS["compare"] is compare_command
     assert build_parser().parse_args(["compare", "--repeats", "1"]).repeats == 1

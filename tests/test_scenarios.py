@@ -136,7 +136,7 @@ def test_absent_kitti_drive_falls_back_to_stand_in_with_a_warning(tmp_path, monk
             opened.append(str(spec))
             self.frames = frames
 
-    monkeypatch.setattr("cqp_env.frame_sources.FrameSource", Recorder)
+    monkeypatch.setattr("cqp_env.stream.FrameSource", Recorder)
     path = _write(tmp_path, """\
         segments:
           - {name: drive, source: kitti:absent/2011_09_26_drive_0093_sync, stand_in: synthetic:urban-traffic, frames: 3}
@@ -176,7 +176,7 @@ def test_gradual_frame_join_draws_the_new_source_with_rising_probability(tmp_pat
         def load(self, position):
             return problem, None
 
-    monkeypatch.setattr("cqp_env.frame_sources.FrameSource", Source)
+    monkeypatch.setattr("cqp_env.stream.FrameSource", Source)
     scenario = load_scenario(_write(tmp_path, """\
         segments:
           - {name: old, source: "synthetic:residential", frames: 4, seed: 1}
@@ -210,7 +210,7 @@ def _opened(monkeypatch, scenario, run_seed=None):
     from cqp_env.stream import ScenarioStream
 
     _Recorder.opened = []
-    monkeypatch.setattr("cqp_env.frame_sources.FrameSource", _Recorder)
+    monkeypatch.setattr("cqp_env.stream.FrameSource", _Recorder)
     stream = ScenarioStream(scenario, run_seed=run_seed)
     stream.prepare()
     return _Recorder.opened, stream

@@ -1,10 +1,14 @@
 """Sub-commands of `cqp-env`: each module has HELP, configure(parser) and run(args) -> int."""
+from pathlib import Path
+
+import yaml
+
+from cqp_env.scenarios import fixed_worlds_mapping, load_scenario
+from cqp_env.storage import write_text_atomic
 
 
 def parse_overrides(items) -> dict:
     """`--set KEY=VALUE` strings -> dict, each VALUE read as YAML (so 0.5, 150, true, fd are typed)."""
-    import yaml  # noqa: PLC0415
-
     values = {}
     for item in items:
         key, sep, text = item.partition("=")
@@ -32,13 +36,6 @@ def add_worlds_option(parser):
 def scenario_for_run(path, seed: int, worlds, out) -> str:
     """The scenario file a run with seed k reads: the file itself when its worlds are fixed and kept, else a copy
     under OUT/.scenarios/ with the worlds of run seed k written into its segments' seeds (which records them)."""
-    from pathlib import Path  # noqa: PLC0415
-
-    import yaml  # noqa: PLC0415
-
-    from cqp_env.scenarios import fixed_worlds_mapping, load_scenario  # noqa: PLC0415
-    from cqp_env.storage import write_text_atomic  # noqa: PLC0415
-
     if load_scenario(path).worlds == "fixed" and worlds in (None, "fixed"):
         return str(path)
     mapping = fixed_worlds_mapping(path, seed, worlds)

@@ -1,6 +1,8 @@
 """`cqp-env compare`: the solver comparison of §3.4 at the thesis's size (m = 1600), in under two minutes."""
 from __future__ import annotations
 
+from cqp_env.crf.compare import THESIS_SIZE, run_and_report
+
 HELP = "compare CQP with QP, LBP, ICM, MCMC, HOP and SLSQP at m = 1600 (time and objective table)"
 
 
@@ -13,8 +15,6 @@ def configure(parser):
 
 
 def run(args) -> int:
-    from cqp_env.crf.compare import THESIS_SIZE, run_and_report  # noqa: PLC0415
-
     # m = 100 is measured too, so that SLSQP's cubic cost can be extrapolated instead of run at m = 1600
     run_and_report(sizes=(100, THESIS_SIZE), repeats=args.repeats, pairwise=args.pairwise, seed=args.seed,
                    general_budget=20.0, out=args.out)

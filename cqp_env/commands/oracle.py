@@ -1,7 +1,14 @@
 """`cqp-env oracle SCENARIO`: the hindsight oracle per segment (headroom over Θ = 1, regret of learners)."""
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 from cqp_env.commands import add_kitti_option, add_worlds_option, parse_overrides, scenario_for_run
+from cqp_env.oracle import OracleBudget, scenario_oracles
+from cqp_env.runner import learner_slug
+from cqp_env.scenarios import load_scenario
+from cqp_env.storage import write_text_atomic
 
 HELP = "fit the hindsight oracle (best fixed Θ from ground truth) and the loss oracle per segment; resumable"
 
@@ -23,22 +30,11 @@ def configure(parser):
 
 def oracle_path(out_dir, scenario_name: str, seed: int, env_options=None):
     """OUT/<scenario>/oracle[__<option>=<value>...]__seed<k>.json, beside the runs of the same options and seed."""
-    from pathlib import Path  # noqa: PLC0415
-
-    from cqp_env.runner import learner_slug  # noqa: PLC0415
-
     options = "".join(f"__{learner_slug(f'{k}={v}')}" for k, v in sorted((env_options or {}).items()))
     return Path(out_dir) / scenario_name / f"oracle{options}__seed{int(seed)}.json"
 
 
 def run(args) -> int:
-    import json  # noqa: PLC0415
-    from pathlib import Path  # noqa: PLC0415
-
-    from cqp_env.oracle import OracleBudget, scenario_oracles  # noqa: PLC0415
-    from cqp_env.scenarios import load_scenario  # noqa: PLC0415
-    from cqp_env.storage import write_text_atomic  # noqa: PLC0415
-
     overrides = parse_overrides(args.set)
     try:
         budget = OracleBudget(**parse_overrides(args.budget))

@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 from cqp_env.commands import add_kitti_option, parse_overrides
+from cqp_env.perception.cache import prepare_source
+from cqp_env.perception.pipeline import PerceptionSettings
 
 HELP = "prepare a KITTI drive/object folder or synthetic:<profile> into cached FrameProblem .npz files"
 
@@ -23,9 +25,6 @@ def configure(parser):
 
 
 def run(args) -> int:
-    from cqp_env.perception.cache import prepare_source
-    from cqp_env.perception.pipeline import PerceptionSettings
-
     settings = PerceptionSettings.from_mapping(parse_overrides(args.set), where="--set")
     paths = prepare_source(args.source, args.out, frames=args.frames, settings=settings, plda_path=args.plda,
                            fcn_path=args.fcn, workers=args.workers, progress=not args.quiet)

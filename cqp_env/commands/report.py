@@ -2,6 +2,8 @@
 oracle files (`cqp-env oracle`), headroom per segment, regret per learner and the cumulative-regret plot."""
 from __future__ import annotations
 
+from cqp_env.report import write_report
+
 HELP = ("summarise finished runs: table (mean ± std over seeds, post-switch recovery) and plots; headroom and "
         "regret where oracle files exist")
 
@@ -12,8 +14,6 @@ def configure(parser):
 
 
 def run(args) -> int:
-    from cqp_env.report import write_report  # noqa: PLC0415
-
     print(write_report(args.results, metrics=args.metrics))
     print(f"report.md and plots written under {args.results}/<scenario>/")
     return 0

@@ -1,7 +1,12 @@
 """`cqp-env train`: fit the pLDA unary classifier on labelled frames and write plda.npz."""
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 from cqp_env.commands import add_kitti_option
+from cqp_env.perception.plda import PRETRAINED_PATH
+from cqp_env.sources import SourceSpecError, open_source
 
 HELP = "train the pLDA superpixel classifier (Table 3.1 features) on labelled frames"
 
@@ -20,12 +25,7 @@ def configure(parser):
 
 
 def run(args) -> int:
-    import sys
-    from pathlib import Path
-
-    from cqp_env.perception.plda import PRETRAINED_PATH
     from cqp_env.perception.training import FrameSelection, train_plda
-    from cqp_env.sources import SourceSpecError, open_source
 
     if args.every < 1:
         print(f"cqp-env train: --every must be ≥ 1, got {args.every}", file=sys.stderr)

@@ -1,7 +1,12 @@
 """`cqp-env train-fcn`: train the small foreground FCN on labelled frames, report held-out precision/recall."""
 from __future__ import annotations
 
+import json
+import sys
+from pathlib import Path
+
 from cqp_env.commands import add_kitti_option
+from cqp_env.sources import SourceSpecError, open_source
 
 HELP = "train the foreground FCN (pedestrians/cyclists, vehicles) on labelled frames and write fcn.npz"
 
@@ -25,13 +30,8 @@ def configure(parser):
 
 
 def run(args) -> int:
-    import json
-    import sys
-    from pathlib import Path
-
     from cqp_env.perception.fcn import PRETRAINED_PATH
     from cqp_env.perception.training import FrameSelection, evaluate_fcn, fcn_training_data, train_fcn
-    from cqp_env.sources import SourceSpecError, open_source
 
     for name in ("every", "epochs", "batch_size", "threads"):
         if getattr(args, name) < 1:

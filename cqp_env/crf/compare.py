@@ -17,7 +17,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
+from cqp_env.crf.general import solve_general
 from cqp_env.crf.model import objective
 from cqp_env.crf.random_problem import random_problem
 from cqp_env.crf.reduction import reduce_problem
@@ -88,7 +90,6 @@ def _run(problem, theta, method, pairwise, options):
     if method == "cqp+reduction":
         return solve(problem, theta, "cqp", pairwise=pairwise)
     if method == GENERAL:
-        from cqp_env.crf.general import solve_general
         return solve_general(problem, theta, pairwise, **options)
     return solve(problem, theta, method, pairwise=pairwise, **options)
 
@@ -125,8 +126,6 @@ def run_comparison(sizes=CURVE_SIZES, repeats: int = 3, pairwise: str = "contras
     (with a note) once a smaller one hit the limit, or when the time predicted from the previous size
     (cubic in the reduced size, a rough guide since iteration counts vary) exceeds 3× the budget.
     """
-    from tqdm import tqdm
-
     sizes = sorted(int(m) for m in sizes)
     if not sizes or sizes[0] < 2:
         raise ValueError(f"sizes must be integers ≥ 2, got {sizes}")

@@ -1,23 +1,27 @@
 """`solve(problem, theta, method=...)`: one entry point for the CQP solver and every baseline of Table 3.2."""
 from __future__ import annotations
 
-import importlib
-
 import numpy as np
 
+from cqp_env.crf.cqp import solve_cqp, solve_qp
+from cqp_env.crf.exact import solve_exact
+from cqp_env.crf.hop import hop
+from cqp_env.crf.icm import icm
+from cqp_env.crf.lbp import lbp
+from cqp_env.crf.mcmc import mcmc
+from cqp_env.crf.unary import solve_unary
 from cqp_env.problem import Solution
 
-# method name -> "module:function" inside cqp_env.crf; each function takes
-# (problem, theta, pairwise=..., **options) and returns a Solution.
+# method name -> function taking (problem, theta, pairwise=..., **options) and returning a Solution
 METHODS = {
-    "cqp": "cqp:solve_cqp",
-    "qp": "cqp:solve_qp",
-    "unary": "unary:solve_unary",
-    "exact": "exact:solve_exact",
-    "icm": "icm:icm",
-    "mcmc": "mcmc:mcmc",
-    "lbp": "lbp:lbp",
-    "hop": "hop:hop",
+    "cqp": solve_cqp,
+    "qp": solve_qp,
+    "unary": solve_unary,
+    "exact": solve_exact,
+    "icm": icm,
+    "mcmc": mcmc,
+    "lbp": lbp,
+    "hop": hop,
 }
 
 
@@ -28,6 +32,4 @@ def solve(problem, theta, method: str = "cqp", pairwise: str = "constant", **opt
     theta = np.asarray(theta, dtype=np.float64)
     if theta.shape != (21,) or not np.all(np.isfinite(theta)):
         raise ValueError(f"theta must be 21 finite numbers, got shape {theta.shape}")
-    module_name, function_name = METHODS[method].split(":")
-    function = getattr(importlib.import_module(f"cqp_env.crf.{module_name}"), function_name)
-    return function(problem, theta, pairwise=pairwise, **options)
+    return METHODS[method](problem, theta, pairwise=pairwise, **options)

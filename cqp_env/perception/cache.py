@@ -15,6 +15,8 @@ from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
+from tqdm.auto import tqdm
+
 from cqp_env.perception.pipeline import (
     PIPELINE_VERSION,
     PerceptionModels,
@@ -22,6 +24,7 @@ from cqp_env.perception.pipeline import (
     prepare_frame,
 )
 from cqp_env.problem import FrameProblem, ProblemError
+from cqp_env.sources.spec import open_source
 from cqp_env.storage import write_text_atomic
 
 MANIFEST = "manifest.json"
@@ -77,8 +80,6 @@ _WORKER = {}
 
 def opened_source(spec):
     """A source spec (str or path) opened with `open_source`; an object with len(), frame(i) and identity as is."""
-    from cqp_env.sources.spec import open_source
-
     return open_source(spec) if isinstance(spec, (str, os.PathLike)) else spec
 
 
@@ -106,8 +107,6 @@ def prepare_source(spec, out_dir, frames: int | None = None, settings: Perceptio
     `spec` is a source spec or an opened source. Frames already cached and valid are reused; the rest
     are built in `workers` processes.
     """
-    from tqdm.auto import tqdm
-
     settings = settings or PerceptionSettings()
     if int(workers) < 1:
         raise ValueError(f"prepare_source: workers must be ≥ 1, got {workers!r}")

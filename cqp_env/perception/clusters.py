@@ -7,6 +7,9 @@ growing of Algorithm 4 computes. Clusters with fewer points than `min_points` ar
 from __future__ import annotations
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
 
 
 def euclidean_clusters(xyz: np.ndarray, radius: float = 0.5, min_points: int = 150,
@@ -18,10 +21,6 @@ def euclidean_clusters(xyz: np.ndarray, radius: float = 0.5, min_points: int = 1
     global components (scipy.sparse.csgraph). Memory thus follows the densest slab, not the whole scan;
     time follows the number of point pairs closer than `radius`.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
-
     xyz = np.asarray(xyz, dtype=np.float64)
     if xyz.ndim != 2 or xyz.shape[1] < 3:
         raise ValueError(f"euclidean_clusters: xyz must be N×3 (or N×4), got shape {xyz.shape}")

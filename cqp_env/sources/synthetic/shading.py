@@ -10,6 +10,7 @@ import numpy as np
 
 from .meshes import dot3, rotate
 from .profile import Profile
+from .sensors import camera_rays
 from .streams import stream
 from .textures import noise
 
@@ -129,8 +130,6 @@ def haze(colour, distance, light: Light):
 def motion_blur(linear, depth, pose_now, pose_open, calibration, samples=5):
     """Average the image over the exposure: each pixel's scene point is re-projected into the camera at
     shutter opening (ego motion only) and the image is sampled along the way (cv2.remap)."""
-    from .sensors import camera_rays
-
     h, w, _ = linear.shape
     origin, directions = camera_rays()
     d = np.where(np.isfinite(depth), depth, 1e4).reshape(-1, 1)

@@ -21,10 +21,12 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from cqp_env.sources.frame import Calibration
 from cqp_env.sources.kitti import EARTH_RADIUS, OXTS_FIELDS, KittiFormatError, mercator, read_oxts
+from cqp_env.sources.synthetic import SyntheticDrive
 from cqp_env.storage import write_bytes_atomic
 
 SYNTHETIC_DATE = "2000_01_01"  # recording "day" of every simulated drive; timestamps count from its midnight
@@ -145,8 +147,6 @@ _WORKER = {}  # the drive a pool worker simulates, set by `_start_worker`
 
 def _start_worker(drive):
     """Pool initializer: one thread per worker for BLAS, OpenMP and OpenCV, so workers do not oversubscribe cores."""
-    from threadpoolctl import threadpool_limits
-
     cv2.setNumThreads(1)
     threadpool_limits(limits=1)
     _WORKER["drive"] = drive
@@ -300,8 +300,6 @@ def write_synthetic_drive(profile, out, frames: int, seed: int = 0, start: int =
     """Simulate `frames` frames of `profile` (a name, a YAML path or a Profile; from frame `start`) and write them
     as a KITTI raw drive under `out`, named by the profile's name, in `workers` processes (each casting rays with
     one thread when there are several)."""
-    from cqp_env.sources.synthetic import SyntheticDrive
-
     drive = SyntheticDrive(profile, seed=seed, horizontal_resolution_deg=resolution, threads=1 if workers > 1 else 0)
     writer = RawDriveWriter(drive, out, drive_id(drive.profile.name, seed, start, resolution))
     return writer.write(frames, start, progress, workers)
