@@ -1,7 +1,7 @@
 """ADADELTA (Zeiler 2012) with torch.optim.Adadelta's names, defaults and update order."""
 import numpy as np
 
-from learners import register
+from learners.registry import register
 from learners.protocol import Interval, Learner
 
 

@@ -1,7 +1,7 @@
 """ADAGRAD (Duchi et al. 2011), the thesis's learner (Eq. 4.11/4.12), with torch.optim.Adagrad's semantics."""
 import numpy as np
 
-from learners import register
+from learners.registry import register
 from learners.protocol import Interval, Learner
 
 

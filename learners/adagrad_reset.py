@@ -1,7 +1,7 @@
 """ADAGRAD with the thesis's reset rule (Algorithm 6, lines 14-15): forget G once Θ has stopped moving."""
 import numpy as np
 
-from learners import register
+from learners.registry import register
 from learners.adagrad import Adagrad
 from learners.protocol import Interval
 

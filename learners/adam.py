@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 
-from learners import register
+from learners.registry import register
 from learners.protocol import BOOLEAN, Interval, Learner
 
 

@@ -2,7 +2,7 @@
 betting"): parameter-free, no learning rate at all."""
 import numpy as np
 
-from learners import register
+from learners.registry import register
 from learners.protocol import Interval, Learner
 
 

@@ -1,7 +1,7 @@
 """ADAGRAD whose accumulator G resets when a change detector on the loss stream fires."""
 import numpy as np
 
-from learners import register
+from learners.registry import register
 from learners.adagrad import Adagrad
 from learners.detectors import make_detector
 

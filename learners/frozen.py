@@ -1,7 +1,7 @@
 """The frozen learner: Θ never changes — the thesis's fixed-parameter CQP baseline."""
 import numpy as np
 
-from learners import register
+from learners.registry import register
 from learners.protocol import Learner
 
 

@@ -1,7 +1,7 @@
 """The thesis's "partial online CQP": any learner, frozen from the first scenario switch on."""
 import numpy as np
 
-from learners import make, register
+from learners.registry import make, register
 from learners.protocol import Learner
 
 

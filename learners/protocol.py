@@ -18,77 +18,15 @@ numpy arrays and scalars) so that `state_dict` / `load_state_dict` can save and 
 """
 from __future__ import annotations
 
-import math
-import numbers
-from dataclasses import dataclass
-
-import difflib
-
 import numpy as np
 
+from learners.hyperparameters import BOOLEAN, Interval, did_you_mean
+from learners.state import Stateful
 
-@dataclass(frozen=True)
-class Interval:
-    """Allowed values of a numeric hyperparameter: a real (or integer) interval, ends open or closed."""
-
-    low: float | None = None
-    high: float | None = None
-    closed: str = "both"  # "both", "left", "right" or "neither"
-    integer: bool = False
-
-    def contains(self, value) -> bool:
-        if isinstance(value, bool) or not isinstance(value, numbers.Real):
-            return False
-        if self.integer and not float(value).is_integer():
-            return False
-        if not math.isfinite(value):
-            return False
-        left_ok = self.low is None or (value >= self.low if self.closed in ("both", "left") else value > self.low)
-        right_ok = self.high is None or (value <= self.high if self.closed in ("both", "right") else value < self.high)
-        return left_ok and right_ok
-
-    def __str__(self) -> str:
-        kind = "an integer" if self.integer else "a real number"
-        lo = "[" if self.closed in ("both", "left") else "("
-        hi = "]" if self.closed in ("both", "right") else ")"
-        low = "-inf" if self.low is None else f"{self.low:g}"
-        high = "inf" if self.high is None else f"{self.high:g}"
-        return f"{kind} in {lo}{low}, {high}{hi}"
+__all__ = ["Learner", "Interval", "BOOLEAN", "did_you_mean"]
 
 
-BOOLEAN = "boolean"  # constraint of a True/False hyperparameter
-
-
-def did_you_mean(word: str, options) -> str:
-    """" (did you mean 'x'?)" for the closest of ``options`` to a mistyped ``word``, else ""."""
-    close = difflib.get_close_matches(str(word), list(options), n=1, cutoff=0.6)
-    return f" (did you mean {close[0]!r}?)" if close else ""
-
-
-def check_hyperparameters(owner, constraints: dict, hyper: dict) -> None:
-    """Raise naming the parameter and the value when ``hyper`` breaks ``constraints`` (None = not checked)."""
-    for key, value in hyper.items():
-        if key not in constraints:
-            raise TypeError(f"{type(owner).__name__}: unknown hyperparameter {key!r}{did_you_mean(key, constraints)}; "
-                            f"accepted: {', '.join(constraints)}")
-        rule = constraints[key]
-        if rule is None:  # checked by the owner itself
-            continue
-        if rule == BOOLEAN:
-            ok, expected = isinstance(value, (bool, np.bool_)), "a boolean"
-        else:
-            ok, expected = rule.contains(value), str(rule)
-        if not ok:
-            raise ValueError(f"{type(owner).__name__}: hyperparameter {key!r} must be {expected}, got {value!r}")
-
-
-def parse_choice(owner, key: str, value, choices: tuple) -> None:
-    """Raise naming the parameter when ``value`` is not one of ``choices``."""
-    if value not in choices:
-        raise ValueError(f"{type(owner).__name__}: hyperparameter {key!r} must be one of {choices}, got {value!r}")
-
-
-class Learner:
+class Learner(Stateful):
     """Base class of a learning-rate policy: validated hyperparameters, `reset`, `step`, state I/O.
 
     Subclasses declare ``constraints`` (hyperparameter name -> `Interval`, `BOOLEAN`, or None when the
@@ -98,16 +36,11 @@ class Learner:
     """
 
     name = "learner"  # set by learners.register
-    constraints: dict = {}
+    kind = "learner"
 
     def __init__(self, **hyper):
-        check_hyperparameters(self, self.constraints, hyper)
-        self.hyper = dict(hyper)
+        super().__init__(**hyper)
         self.state: dict | None = None
-
-    def __repr__(self) -> str:
-        args = ", ".join(f"{k}={v!r}" for k, v in self.hyper.items())
-        return f"{type(self).__name__}({args})"
 
     # -- run time -------------------------------------------------------------------------------
     def reset(self, theta0) -> None:
@@ -151,43 +84,3 @@ class Learner:
     def update(self, obs, grad: np.ndarray) -> np.ndarray:
         """ΔΘ of this step; may update ``self.state`` (policy-specific)."""
         raise NotImplementedError
-
-    # -- persistence ------------------------------------------------------------------------------
-    def state_dict(self) -> dict:
-        """JSON-able snapshot (name, hyperparameters, state); `load_state_dict` restores it exactly."""
-        return {"name": self.name, "hyper": _encode(self.hyper), "state": _encode(self.state)}
-
-    def load_state_dict(self, state_dict: dict) -> None:
-        """Restore a snapshot taken by `state_dict` of a learner with the same name and hyperparameters."""
-        if state_dict.get("name") != self.name:
-            raise ValueError(f"{self.name}.load_state_dict: snapshot is of learner {state_dict.get('name')!r}")
-        hyper = _decode(state_dict.get("hyper"))
-        if hyper != _decode(_encode(self.hyper)):
-            raise ValueError(f"{self.name}.load_state_dict: snapshot hyperparameters {hyper} differ from {self.hyper}")
-        self.state = _decode(state_dict["state"])
-
-
-def _encode(value):
-    """Numpy arrays -> tagged lists, tuples -> lists, recursively, so that json.dumps accepts the result."""
-    if isinstance(value, np.ndarray):
-        return {"__ndarray__": value.ravel().tolist(), "dtype": value.dtype.str, "shape": list(value.shape)}
-    if isinstance(value, dict):
-        return {str(k): _encode(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return {"__tuple__": [_encode(v) for v in value]} if isinstance(value, tuple) else [_encode(v) for v in value]
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
-
-
-def _decode(value):
-    """Inverse of `_encode`."""
-    if isinstance(value, dict):
-        if "__ndarray__" in value:
-            return np.array(value["__ndarray__"], dtype=np.dtype(value["dtype"])).reshape(value["shape"])
-        if "__tuple__" in value:
-            return tuple(_decode(v) for v in value["__tuple__"])
-        return {k: _decode(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_decode(v) for v in value]
-    return value

@@ -1,7 +1,7 @@
 """RMSprop (Tieleman & Hinton 2012) with torch.optim.RMSprop's names, defaults, momentum and centering."""
 import numpy as np
 
-from learners import register
+from learners.registry import register
 from learners.protocol import BOOLEAN, Interval, Learner
 
 

@@ -2,7 +2,7 @@
 weight decay (L2)."""
 import numpy as np
 
-from learners import register
+from learners.registry import register
 from learners.protocol import BOOLEAN, Interval, Learner
 
 

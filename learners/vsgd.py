@@ -2,7 +2,7 @@
 shrink with the gradient's signal-to-noise ratio, with a finite-difference curvature estimate."""
 import numpy as np
 
-from learners import register
+from learners.registry import register
 from learners.protocol import Interval, Learner
 
 

@@ -6,6 +6,7 @@ import random
 import numpy as np
 import pytest
 
+import learners
 from learners.detectors import ADWIN, PageHinkley, make_detector
 
 SEEDS = range(40)
@@ -142,6 +143,17 @@ def test_detector_state_round_trip(spec):
     second.load_state_dict(json.loads(json.dumps(first.state_dict())))
     tail = [i + 500 for i in detections(second, stream[500:])]
     assert head + tail == reference and reference
+
+
+def test_detector_snapshot_of_another_detector_or_other_hyperparameters_is_refused():
+    adwin = ADWIN(delta=0.01)
+    detections(adwin, np.random.default_rng(6).normal(0, 1, 100))
+    with pytest.raises(ValueError, match="snapshot is of detector 'adwin'"):
+        PageHinkley().load_state_dict(adwin.state_dict())
+    with pytest.raises(ValueError, match="hyperparameters"):
+        ADWIN(delta=0.02).load_state_dict(adwin.state_dict())
+    # one snapshot implementation for learners and detectors
+    assert ADWIN.load_state_dict is PageHinkley.load_state_dict is learners.Learner.load_state_dict
 
 
 def test_detector_errors():

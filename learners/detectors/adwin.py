@@ -1,101 +1,12 @@
-"""Change detectors on a scalar stream (e.g. the loss), with River's interface: `update(x)`, `drift_detected`.
-
->>> import random
->>> from learners.detectors import ADWIN, PageHinkley
->>> rng = random.Random(12345)
->>> stream = rng.choices([0, 1], k=1000) + rng.choices(range(4, 8), k=1000)
->>> ph, adwin = PageHinkley(), ADWIN()
->>> [i for i, x in enumerate(stream) if ph.update(x).drift_detected]
-[1006]
->>> [i for i, x in enumerate(stream) if adwin.update(x).drift_detected]
-[1023]
-"""
+"""ADWIN, the adaptive-window change detector."""
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
-from learners.protocol import Interval, _decode, _encode, check_hyperparameters, parse_choice
-
-
-class DriftDetector:
-    """Base: hyperparameters validated in ``__init__``, state in ``self.state`` (JSON-able via `state_dict`)."""
-
-    name = "detector"
-    constraints: dict = {}
-
-    def __init__(self, **hyper):
-        check_hyperparameters(self, self.constraints, hyper)
-        self.hyper = hyper
-        self.reset()
-
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in self.hyper.items())})"
-
-    @property
-    def drift_detected(self) -> bool:
-        """True right after the `update` that detected a change."""
-        return self.state["drift_detected"]
-
-    def update(self, x) -> "DriftDetector":
-        x = float(x)
-        if not math.isfinite(x):
-            raise ValueError(f"{type(self).__name__}.update: value must be finite, got {x!r}")
-        self.state["drift_detected"] = self._update(x)
-        return self
-
-    def reset(self) -> None:
-        """Forget the stream seen so far."""
-        self.state = {"drift_detected": False, **self._initial_state()}
-
-    def state_dict(self) -> dict:
-        return {"name": self.name, "hyper": _encode(self.hyper), "state": _encode(self.state)}
-
-    def load_state_dict(self, state_dict: dict) -> None:
-        if state_dict.get("name") != self.name:
-            raise ValueError(f"{self.name}.load_state_dict: snapshot is of detector {state_dict.get('name')!r}")
-        self.state = _decode(state_dict["state"])
-
-
-class PageHinkley(DriftDetector):
-    """Page-Hinkley test (Page 1954) for a rise (``mode="up"``), a fall (``"down"``) or both of the mean.
-
-    The cumulative deviation m_t = max(0, α·m_{t−1} + (x_t − x̄_t − δ)) is compared with ``threshold``
-    once ``min_instances`` values were seen; after a detection the test starts afresh. Defaults and
-    update order follow River's ``drift.PageHinkley`` (mode "up").
-    """
-
-    name = "page-hinkley"
-    constraints = {
-        "min_instances": Interval(1, None, "left", integer=True),
-        "delta": Interval(0.0, None, "left"),
-        "threshold": Interval(0.0, None, "neither"),
-        "alpha": Interval(0.0, 1.0, "right"),
-        "mode": None,
-    }
-
-    def __init__(self, min_instances=30, delta=0.005, threshold=50.0, alpha=1 - 0.0001, mode="up"):
-        parse_choice(self, "mode", mode, ("up", "down", "both"))
-        super().__init__(min_instances=min_instances, delta=delta, threshold=threshold, alpha=alpha, mode=mode)
-
-    def _initial_state(self):
-        return {"count": 1, "mean": 0.0, "sum_up": 0.0, "sum_down": 0.0}
-
-    def _update(self, x):
-        state, hyper = self.state, self.hyper
-        if state["drift_detected"]:
-            self.reset()
-            state = self.state
-        state["mean"] += (x - state["mean"]) / state["count"]
-        state["sum_up"] = max(0.0, hyper["alpha"] * state["sum_up"] + (x - state["mean"] - hyper["delta"]))
-        state["sum_down"] = max(0.0, hyper["alpha"] * state["sum_down"] + (state["mean"] - x - hyper["delta"]))
-        state["count"] += 1
-        if state["count"] < hyper["min_instances"]:
-            return False
-        up = hyper["mode"] in ("up", "both") and state["sum_up"] >= hyper["threshold"]
-        down = hyper["mode"] in ("down", "both") and state["sum_down"] >= hyper["threshold"]
-        return bool(up or down)
+from learners.detectors.base import DriftDetector
+from learners.hyperparameters import Interval
 
 
 class ADWIN(DriftDetector):
@@ -197,17 +108,3 @@ class ADWIN(DriftDetector):
         mean_rest = state["total"] / state["width"]
         state["variance"] = max(0.0, state["variance"] - v - n * state["width"] * (u / n - mean_rest) ** 2
                                 / (n + state["width"]))
-
-
-DETECTORS = {cls.name: cls for cls in (PageHinkley, ADWIN)}
-
-
-def make_detector(spec: str) -> DriftDetector:
-    """A detector from a spec such as ``"adwin:delta=0.01"`` or ``"page-hinkley:threshold=5"``."""
-    from learners import parse_spec
-
-    name, hyper = parse_spec(spec)
-    key = name.lower().replace("_", "-")
-    if key not in DETECTORS:
-        raise KeyError(f"unknown detector {name!r}; available: {', '.join(sorted(DETECTORS))}")
-    return DETECTORS[key](**hyper)

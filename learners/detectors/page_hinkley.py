@@ -1,0 +1,45 @@
+"""The Page-Hinkley test of a change in a stream's mean."""
+from __future__ import annotations
+
+from learners.detectors.base import DriftDetector
+from learners.hyperparameters import Interval, parse_choice
+
+
+class PageHinkley(DriftDetector):
+    """Page-Hinkley test (Page 1954) for a rise (``mode="up"``), a fall (``"down"``) or both of the mean.
+
+    The cumulative deviation m_t = max(0, α·m_{t−1} + (x_t − x̄_t − δ)) is compared with ``threshold``
+    once ``min_instances`` values were seen; after a detection the test starts afresh. Defaults and
+    update order follow River's ``drift.PageHinkley`` (mode "up").
+    """
+
+    name = "page-hinkley"
+    constraints = {
+        "min_instances": Interval(1, None, "left", integer=True),
+        "delta": Interval(0.0, None, "left"),
+        "threshold": Interval(0.0, None, "neither"),
+        "alpha": Interval(0.0, 1.0, "right"),
+        "mode": None,
+    }
+
+    def __init__(self, min_instances=30, delta=0.005, threshold=50.0, alpha=1 - 0.0001, mode="up"):
+        parse_choice(self, "mode", mode, ("up", "down", "both"))
+        super().__init__(min_instances=min_instances, delta=delta, threshold=threshold, alpha=alpha, mode=mode)
+
+    def _initial_state(self):
+        return {"count": 1, "mean": 0.0, "sum_up": 0.0, "sum_down": 0.0}
+
+    def _update(self, x):
+        state, hyper = self.state, self.hyper
+        if state["drift_detected"]:
+            self.reset()
+            state = self.state
+        state["mean"] += (x - state["mean"]) / state["count"]
+        state["sum_up"] = max(0.0, hyper["alpha"] * state["sum_up"] + (x - state["mean"] - hyper["delta"]))
+        state["sum_down"] = max(0.0, hyper["alpha"] * state["sum_down"] + (state["mean"] - x - hyper["delta"]))
+        state["count"] += 1
+        if state["count"] < hyper["min_instances"]:
+            return False
+        up = hyper["mode"] in ("up", "both") and state["sum_up"] >= hyper["threshold"]
+        down = hyper["mode"] in ("down", "both") and state["sum_down"] >= hyper["threshold"]
+        return bool(up or down)
