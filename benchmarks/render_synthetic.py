@@ -13,11 +13,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from cqp_env.classes import CLASS_NAMES, N_CLASSES
+from cqp_env.classes import CLASS_COLOURS, CLASS_NAMES, N_CLASSES
 from cqp_env.sources.synthetic import SyntheticDrive, available_profiles
-
-CLASS_COLOURS = np.array([[220, 20, 60], [128, 64, 128], [107, 142, 35], [70, 70, 70], [70, 130, 180],
-                          [0, 0, 142], [190, 153, 153]], np.uint8)  # RGB, Cityscapes-like
 
 
 def label_overlay(image, labels):

@@ -5,6 +5,9 @@ CLASS_NAMES = ("pedestrian_cyclist", "ground", "vegetation", "building", "sky", 
 N_CLASSES = len(CLASS_NAMES)
 PEDESTRIAN, GROUND, VEGETATION, BUILDING, SKY, VEHICLE, UNKNOWN = range(N_CLASSES)
 UNLABELLED = 255  # label-image value of a pixel without ground truth
+# one RGB colour per class for painted labellings, Cityscapes-like
+CLASS_COLOURS = np.array([[220, 20, 60], [128, 64, 128], [107, 142, 35], [70, 70, 70], [70, 130, 180],
+                          [0, 0, 142], [190, 153, 153]], np.uint8)
 
 N_THETA = 3 * N_CLASSES
 THETA_NAMES = tuple(

@@ -54,12 +54,10 @@ def scores(confusion) -> dict:
     return result
 
 
-def frame_metrics(problem, labels, pixel_labels=None) -> dict:
-    """Scores of a superpixel labelling of one frame; pixels when `pixel_labels` (H×W, 255 = none) is given.
-
-    Also reports size-weighted accuracy on superpixels with and without a reference label (Figure 4.2).
-    Returns an empty dict when the frame has no ground truth at all.
-    """
+def frame_confusion(problem, labels, pixel_labels=None):
+    """The weighted confusion matrix of one frame's superpixel labelling (pixels when `pixel_labels`, H×W with
+    255 = none, is given; else superpixels by size), or None when the frame has no ground truth; frames pool
+    by summing these."""
     labels = np.asarray(labels, dtype=np.int64)
     if labels.shape != (problem.m,):
         raise ValueError(f"labels must have shape ({problem.m},), got {labels.shape}")
@@ -70,14 +68,21 @@ def frame_metrics(problem, labels, pixel_labels=None) -> dict:
         if pixel_labels.shape != problem.superpixels.shape:
             raise ValueError(f"pixel_labels shape {pixel_labels.shape} differs from the superpixel map {problem.superpixels.shape}")
         known = pixel_labels != UNLABELLED
-        if not known.any():
-            return {}
-        confusion = confusion_matrix(pixel_labels[known], labels[problem.superpixels[known]])
-    else:
-        known = problem.gt >= 0
-        if not known.any():
-            return {}
-        confusion = confusion_matrix(problem.gt[known], labels[known], problem.size[known])
+        return confusion_matrix(pixel_labels[known], labels[problem.superpixels[known]]) if known.any() else None
+    known = problem.gt >= 0
+    return confusion_matrix(problem.gt[known], labels[known], problem.size[known]) if known.any() else None
+
+
+def frame_metrics(problem, labels, pixel_labels=None) -> dict:
+    """Scores of a superpixel labelling of one frame; pixels when `pixel_labels` (H×W, 255 = none) is given.
+
+    Also reports size-weighted accuracy on superpixels with and without a reference label (Figure 4.2).
+    Returns an empty dict when the frame has no ground truth at all.
+    """
+    labels = np.asarray(labels, dtype=np.int64)
+    confusion = frame_confusion(problem, labels, pixel_labels)
+    if confusion is None:
+        return {}
     result = scores(confusion)
     referenced = problem.agree >= 0
     for name, subset in (("accuracy_referenced", referenced), ("accuracy_unreferenced", ~referenced)):
@@ -92,4 +97,15 @@ def mean_interval(values) -> tuple[float, float]:
     """Mean and half-width of a normal 95 % interval of the mean over seeds or worlds (0 for one value)."""
     values = np.asarray(values, dtype=np.float64)
     half = 1.96 * values.std(ddof=1) / np.sqrt(len(values)) if len(values) > 1 else 0.0
+    return float(values.mean()), float(half)
+
+
+def student_interval(values) -> tuple[float, float]:
+    """Mean and half-width of Student's t 95 % interval of the mean (0 for one value): for a handful of worlds,
+    where the normal interval of `mean_interval` is too narrow (t₀.₉₇₅ = 2.78 at five worlds, not 1.96)."""
+    from scipy.stats import t  # noqa: PLC0415
+
+    values = np.asarray(values, dtype=np.float64)
+    n = len(values)
+    half = t.ppf(0.975, n - 1) * values.std(ddof=1) / np.sqrt(n) if n > 1 else 0.0
     return float(values.mean()), float(half)
