@@ -3,11 +3,14 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
+import warnings
 
 from cqp_env.commands import (compare, demo, oracle, prepare, report, reproduce, run, sweep, synth, train,
                               train_fcn)
 from cqp_env.sources.spec import KITTI_ROOT_VARIABLE
+from cqp_env.workers import raise_interrupt
 
 # name -> module of cqp_env.commands providing HELP, configure(parser) and run(args) -> int
 COMMANDS = {
@@ -39,6 +42,9 @@ def main(argv=None) -> int:
     """Run one sub-command; bad input (every project error is a ValueError naming file, key and value, or a
     missing file) is reported as its message on stderr with exit status 2, not as a traceback."""
     args = build_parser().parse_args(argv)
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # even when started with SIGINT ignored (`cmd &`)
+    signal.signal(signal.SIGTERM, raise_interrupt)  # SIGTERM stops as Ctrl-C does
+    warnings.formatwarning = _one_line_warning
     if getattr(args, "kitti", None):  # --kitti ROOT: for this process and every worker it starts
         os.environ[KITTI_ROOT_VARIABLE] = os.path.abspath(os.path.expanduser(args.kitti))
     try:
@@ -46,6 +52,14 @@ def main(argv=None) -> int:
     except (ValueError, FileNotFoundError) as error:
         print(f"cqp-env {args.command}: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # finished work is on disk (written atomically); workers were stopped
+        print(f"\ncqp-env {args.command}: interrupted — rerun the same command to resume", file=sys.stderr)
+        return 130
+
+
+def _one_line_warning(message, category, filename, lineno, line=None) -> str:
+    """Warnings as `cqp-env: warning: …` lines: the user needs the message, not the library's source line."""
+    return f"cqp-env: warning: {message}\n"
 
 
 if __name__ == "__main__":

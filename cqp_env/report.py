@@ -1,4 +1,4 @@
-"""Reports of finished runs: a learner × metric table (mean ± std over seeds) and the thesis's plots —
+"""Reports of finished runs: a learner × metric table (mean ± 95 % t interval over seeds) and the thesis's plots —
 per-frame accuracy (Figure 4.2), Θ over time with switches marked (Figure 4.8) and the first frames
 after a switch (Figure 4.9). Where `cqp-env oracle` files lie beside the runs: headroom per segment
 (oracle − frozen accuracy), each learner's regret to the oracle (oracle − learner accuracy, per frame,
@@ -10,12 +10,14 @@ summed over frames) and its cumulative regret over frames. Each learner keeps on
 from __future__ import annotations
 
 import json
+import zlib
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
 from cqp_env.classes import CLASS_NAMES, N_CLASSES
+from cqp_env.metrics import student_interval
 from cqp_env.runner import learner_slug, read_csv, write_text_atomic
 
 ORACLE_PREFIX = "oracle__"  # oracle files (cqp-env oracle) lie beside the runs: <scenario>/oracle[__k=v]__seed<k>.json
@@ -59,9 +61,17 @@ def _oracle_key(record) -> tuple:
     return int(record["seed"]), json.dumps(record.get("env_overrides") or {}, sort_keys=True)
 
 
-def learner_colours(learners) -> dict:
-    """One matplotlib colour per learner label, in table order, the same in every plot of a scenario."""
-    return {learner: f"C{i % 10}" for i, learner in enumerate(learners)}
+def learner_colours(labels) -> dict:
+    """One colour per learner label, the same in every plot of every report: a registered learner's plain
+    name keeps its place in `learners.available()`, any other label (hyperparameters, env overrides) takes a
+    colour from a hash of its text."""
+    import learners  # noqa: PLC0415
+    from matplotlib import colormaps  # noqa: PLC0415
+
+    palette = colormaps["tab20"].colors
+    names = learners.available()
+    return {label: palette[names.index(label) % len(palette)] if label in names
+            else palette[zlib.crc32(label.encode()) % len(palette)] for label in labels}
 
 
 def run_label(summary) -> str:
@@ -73,18 +83,29 @@ def _overrides_label(overrides) -> str:
     return " [" + ",".join(f"{k}={v}" for k, v in sorted(overrides.items())) + "]" if overrides else ""
 
 
-def _mean_std(values) -> str:
+def _mean_interval(values) -> str:
+    """'mean ± half-width of the 95 % t interval over seeds', or the plain value of a single seed."""
     values = np.asarray(values, dtype=np.float64)
     values = values[np.isfinite(values)]
-    return "n/a" if not len(values) else f"{values.mean():.4f} ± {values.std():.4f}"
+    if not len(values):
+        return "n/a"
+    mean, half = student_interval(values)
+    return f"{mean:.4f}" if len(values) == 1 else f"{mean:.4f} ± {half:.4f}"
+
+
+def _over_seeds(counts) -> str:
+    """'seed k' / 'mean over N seeds' for titles and table captions."""
+    counts = sorted(set(counts))
+    return "one seed" if counts == [1] else f"mean over {'/'.join(map(str, counts))} seeds"
 
 
 def summary_table(learners: dict, metrics) -> str:
-    """Markdown table: one row per learner, mean ± std over seeds of each metric."""
+    """Markdown table: one row per learner, each metric's mean over seeds ± its 95 % t interval (the value
+    alone for one seed)."""
     header = "| learner | seeds | " + " | ".join(metrics) + " |"
     lines = [header, "|" + "---|" * (len(metrics) + 2)]
     for learner, runs in learners.items():
-        cells = [_mean_std([run[0].get(metric, np.nan) for run in runs]) for metric in metrics]
+        cells = [_mean_interval([run[0].get(metric, np.nan) for run in runs]) for metric in metrics]
         lines.append(f"| {learner} | {len(runs)} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -108,7 +129,7 @@ def comparison_table(results_dir, baseline: str, adaptive: str,
 
 def headroom_table(oracles: dict) -> str:
     """Markdown table: per segment, the accuracy of Θ = 1, the oracle and the loss oracle, and the headroom
-    oracle − frozen (mean ± std over the oracle files' seeds)."""
+    oracle − frozen (mean ± 95 % t interval over the oracle files' seeds)."""
     rows = defaultdict(list)
     for (_, overrides), oracle in sorted(oracles.items()):
         for segment in oracle["segments"]:
@@ -118,7 +139,7 @@ def headroom_table(oracles: dict) -> str:
         frozen = np.array([s["frozen"]["accuracy"] for s in segments], dtype=np.float64)
         oracle = np.array([s["oracle"]["accuracy"] for s in segments], dtype=np.float64)
         local = [s["loss_oracle"]["accuracy"] for s in segments]
-        cells = [_mean_std(v) for v in (frozen, oracle, oracle - frozen, local)]
+        cells = [_mean_interval(v) for v in (frozen, oracle, oracle - frozen, local)]
         lines.append(f"| {label} | {segments[0]['frames']} | {len(segments)} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -141,14 +162,14 @@ def _regrets(runs, oracles) -> list:
 
 def regret_table(learners: dict, oracles: dict) -> str:
     """Markdown table: each learner's regret to the oracle summed over each segment's frames and over the
-    whole stream (mean ± std over the seeds with an oracle file); "" when no run has one."""
+    whole stream (mean ± 95 % t interval over the seeds with an oracle file); "" when no run has one."""
     names = [s["name"] for s in next(iter(oracles.values()))["segments"]]
     lines = ["| learner | seeds | " + " | ".join(names) + " | total |", "|" + "---|" * (len(names) + 3)]
     for learner, runs in learners.items():
         sums = np.array([[np.nansum(regret[frames["segment"] == name]) for name in names] + [np.nansum(regret)]
                          for (_, frames), regret in _regrets(runs, oracles)])
         if len(sums):
-            lines.append(f"| {learner} | {len(sums)} | " + " | ".join(_mean_std(c) for c in sums.T) + " |")
+            lines.append(f"| {learner} | {len(sums)} | " + " | ".join(_mean_interval(c) for c in sums.T) + " |")
     return "\n".join(lines) if len(lines) > 2 else ""
 
 
@@ -167,7 +188,8 @@ def plot_regret(learners: dict, oracles: dict, switches, path):
     _mark_switches(ax, switches)
     ax.set_xlabel("frame")
     ax.set_ylabel("Σ (oracle − learner accuracy)")
-    ax.set_title("Cumulative regret to the hindsight oracle (mean over seeds)", fontsize=10)
+    ax.set_title(f"Cumulative regret to the hindsight oracle ({_over_seeds(len(r) for r in learners.values())})",
+                 fontsize=10)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -195,7 +217,7 @@ def plot_accuracy(learners: dict, switches, path):
                 ax.plot(frames, values, label=learner, linewidth=1, color=colours[learner])
         _mark_switches(ax, switches)
         ax.set_ylabel("accuracy")
-        ax.set_title(f"Per-frame accuracy, {title} (mean over seeds)", fontsize=10)
+        ax.set_title(f"Per-frame accuracy, {title} ({_over_seeds(len(r) for r in learners.values())})", fontsize=10)
     axes[0].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     axes[-1].set_xlabel("frame")
     fig.tight_layout()
@@ -212,7 +234,7 @@ def plot_theta(learner: str, runs, switches, path):
     for ax, columns, title in ((axes[0], UNARY_COLUMNS, "unary"), (axes[1], ON_DIAG_COLUMNS, "on-diagonal pairwise")):
         for name, column in zip(CLASS_NAMES, columns):
             ax.plot(frames, runs[0][1][column], label=name, linewidth=1)
-        _mark_switches(ax, switches, label="A")
+        _mark_switches(ax, switches)
         ax.set_ylabel("θ")
         ax.set_title(f"{learner}: {title} parameters (seed {runs[0][0]['seed']})", fontsize=10)
     axes[0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
@@ -240,19 +262,20 @@ def plot_recovery(learners: dict, switches, recovery_frames, path):
         ax.plot(offsets, np.nanmean(curves, axis=0), label=learner, linewidth=1.2, color=colours[learner])
     ax.set_xlabel("frames after the switch")
     ax.set_ylabel("accuracy")
-    ax.set_title(f"First {recovery_frames} frames after a switch", fontsize=10)
+    ax.set_title(f"First {recovery_frames} frames after a switch ({_over_seeds(len(r) for r in learners.values())})",
+                 fontsize=10)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def _mark_switches(ax, switches, label=None):
+def _mark_switches(ax, switches):
+    """A dashed line labelled "switch" at the first frame of every segment after the first."""
     for k, start in enumerate(switches):
         ax.axvline(start, color="k", linestyle="--", linewidth=0.8)
-        if label:
-            ax.annotate(label if len(switches) == 1 else f"{label}{k + 1}", (start, 1), xycoords=("data", "axes fraction"),
-                        xytext=(3, -12), textcoords="offset points", fontsize=9)
+        ax.annotate("switch" if len(switches) == 1 else f"switch {k + 1}", (start, 1),
+                    xycoords=("data", "axes fraction"), xytext=(3, -12), textcoords="offset points", fontsize=8)
 
 
 def write_report(results_dir, metrics=None) -> str:
@@ -286,7 +309,9 @@ def write_report(results_dir, metrics=None) -> str:
         if switches:
             plot_recovery(learners, switches, recovery, folder / "recovery.png")
             plots.append("recovery.png")
-        section = f"## {scenario}\n\n{table}\n\n" + "\n".join(f"- {n}" for n in notes) + "\n"
+        caption = f"{_over_seeds(len(r) for r in learners.values())}" + (
+            "" if all(len(r) == 1 for r in learners.values()) else ", ± the 95 % t interval over seeds")
+        section = f"## {scenario} ({caption})\n\n{table}\n\n" + "\n".join(f"- {n}" for n in notes) + "\n"
         if oracles.get(scenario):
             section += ("\n### Headroom: the hindsight oracle (best fixed Θ from ground truth, chosen on the frames "
                         "it is scored on), accuracy\n\n" + headroom_table(oracles[scenario]) + "\n")

@@ -13,9 +13,11 @@ from __future__ import annotations
 import csv
 import io
 import json
+import os
 import re
+import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,8 +25,11 @@ import numpy as np
 from tqdm import tqdm
 
 from cqp_env.classes import N_THETA
+from cqp_env.run_key import run_key
 from cqp_env.scenarios import load_scenario
 from cqp_env.storage import write_text_atomic
+from cqp_env.stream import StandInWarning
+from cqp_env.workers import ignore_interrupts
 
 FRAME_COLUMNS = ("frame", "segment", "switch", "after_switch", "frames_since_switch", "loss", "segment_time",
                  "grad_time", "learner_resets")
@@ -41,13 +46,17 @@ class RunTask:
     seed: int
     out_dir: str
     env_options: tuple = ()  # (key, value) overrides of the scenario's env options
+    name: str = ""         # the scenario's name (read from its file when not given)
+
+    def __post_init__(self):
+        if not self.name:
+            object.__setattr__(self, "name", load_scenario(self.scenario).name)
 
     @property
     def stem(self) -> Path:
         """Results path without suffix: OUT/<scenario name>/<learner slug>[__<option>=<value>...]__seed<k>."""
-        name = load_scenario(self.scenario).name
         options = "".join(f"__{learner_slug(f'{k}={v}')}" for k, v in self.env_options)
-        return Path(self.out_dir) / name / f"{learner_slug(self.learner)}{options}__seed{self.seed}"
+        return Path(self.out_dir) / self.name / f"{learner_slug(self.learner)}{options}__seed{self.seed}"
 
     @property
     def summary_path(self) -> Path:
@@ -59,10 +68,6 @@ class RunTask:
         stem = self.stem
         return stem.parent / f"{stem.name}.csv"
 
-    @property
-    def done(self) -> bool:
-        return self.summary_path.exists()
-
 
 def learner_slug(spec: str) -> str:
     """A file-name-safe form of a learner spec ('adagrad:lr=0.05' -> 'adagrad_lr=0.05')."""
@@ -73,20 +78,16 @@ def run_one(scenario, learner: str, seed: int, out_dir, env_options=None, cache_
             position=0) -> dict:
     """Run one learner over a scenario with one seed; write (atomically) and return its summary.
 
-    A finished run (its JSON exists) is not redone: its summary is read back.
+    A finished run whose key matches (`run_key`: nothing that changes its result has changed) is not redone:
+    its summary is read back. A stale or unreadable result is set aside (see `finished_summary`) and redone.
     """
-    import learners  # noqa: PLC0415
-    from cqp_env.env import SegmentationStream  # noqa: PLC0415
-
-    task = RunTask(str(scenario), learner, int(seed), str(out_dir), tuple(sorted((env_options or {}).items())))
-    summary_path = task.summary_path
-    if summary_path.exists():
-        return json.loads(summary_path.read_text())
     spec = load_scenario(scenario)
-    if cache_dir is None:
-        cache_dir = Path(out_dir) / ".cache"
-    env = SegmentationStream(spec, cache_dir=cache_dir, record_timing=True, **dict(task.env_options))
-    agent = learners.make_from_spec(learner)
+    task = RunTask(str(scenario), learner, int(seed), str(out_dir), tuple(sorted((env_options or {}).items())),
+                   spec.name)
+    env, agent, key = _run_setup(spec, task, cache_dir)
+    finished = finished_summary(task, key["digest"])
+    if finished is not None:
+        return finished
     started = time.perf_counter()
     rows, steps = run_episode(env, agent, seed, progress, position, f"{spec.name} {learner} s{seed}")
     elapsed = time.perf_counter() - started
@@ -100,10 +101,69 @@ def run_one(scenario, learner: str, seed: int, out_dir, env_options=None, cache_
         "stand_ins": [{"segment": s, "kitti": k, "stand_in": t} for s, k, t in env.stream.substitutions],
         "world_seeds": [int(seed) for seed in env.stream.world_seeds],
         "final_theta": env.theta.tolist(),
+        "key": key["digest"], "key_fields": key["fields"],
     })
     write_csv_atomic(task.frames_path, rows)
-    write_text_atomic(summary_path, json.dumps(summary, indent=1, sort_keys=True, allow_nan=True))
+    write_text_atomic(task.summary_path, json.dumps(summary, indent=1, sort_keys=True, allow_nan=True))
     return summary
+
+
+def _run_setup(scenario, task: RunTask, cache_dir=None):
+    """(env, learner, run key) of a task; `scenario` is its loaded Scenario."""
+    import learners  # noqa: PLC0415
+    from cqp_env.env import SegmentationStream  # noqa: PLC0415
+
+    if cache_dir is None:
+        cache_dir = Path(task.out_dir) / ".cache"
+    env = SegmentationStream(scenario, cache_dir=cache_dir, record_timing=True, **dict(task.env_options))
+    agent = learners.make_from_spec(task.learner)
+    return env, agent, run_key(env, agent, task.seed)
+
+
+def finished_summary(task: RunTask, digest: str) -> dict | None:
+    """The summary of a finished run with key `digest`, or None when the run must be (re)done.
+
+    A summary that cannot be read is moved to <scenario>/corrupt/, one whose key differs (the scenario, an
+    option, the loss, a model or the learner changed since) to <scenario>/superseded/<old key>/, each with a
+    message naming the file; the run's CSV goes with it. Nothing is deleted.
+    """
+    path = task.summary_path
+    if not path.exists():
+        return None
+    try:
+        summary = json.loads(path.read_text())
+        if not isinstance(summary, dict):
+            raise ValueError(f"a JSON {type(summary).__name__}, not an object")
+    except (ValueError, UnicodeDecodeError) as error:
+        _set_aside(task, path.parent / "corrupt", f"{path}: unreadable result ({error})")
+        return None
+    if summary.get("key") != digest:
+        old = summary.get("key") or "unkeyed"
+        _set_aside(task, path.parent / "superseded" / old,
+                   f"{path}: result of another setting (key {old}, now {digest})")
+        return None
+    return summary
+
+
+def _set_aside(task: RunTask, folder: Path, reason: str):
+    """Move a run's files into `folder` (never overwriting) and say so on stderr."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for path in (task.summary_path, task.frames_path):
+        if path.exists():
+            target = folder / path.name
+            suffix = 1
+            while target.exists():
+                target = folder / f"{path.stem}.{suffix}{path.suffix}"
+                suffix += 1
+            os.replace(path, target)
+    tqdm.write(f"{reason}: set aside in {folder}, the run is redone", file=sys.stderr)
+
+
+def is_finished(task: RunTask) -> bool:
+    """Whether the task's result exists and is current (a stale or corrupt one is set aside)."""
+    spec = load_scenario(task.scenario)
+    _, _, key = _run_setup(spec, task)
+    return finished_summary(task, key["digest"]) is not None
 
 
 def run_episode(env, agent, seed, progress=False, position=0, label=""):
@@ -201,7 +261,7 @@ def sweep_tasks(scenarios, learner_specs, seeds, out_dir, env_options=None) -> l
         scenario = load_scenario(path)
         for learner in learner_specs or scenario.learners:
             for seed in seeds if seeds is not None else scenario.seeds:
-                tasks.append(RunTask(str(path), learner, int(seed), str(out_dir), options))
+                tasks.append(RunTask(str(path), learner, int(seed), str(out_dir), options, scenario.name))
     return tasks
 
 
@@ -220,7 +280,8 @@ def _run_task(task: RunTask) -> str:
     from threadpoolctl import threadpool_limits  # noqa: PLC0415
 
     torch.set_num_threads(1)
-    with threadpool_limits(limits=1):
+    with threadpool_limits(limits=1), warnings.catch_warnings():
+        warnings.simplefilter("ignore", StandInWarning)  # the main process has told the user (run_key resolves sources)
         run_one(task.scenario, task.learner, task.seed, task.out_dir, dict(task.env_options), progress=False)
     return str(task.stem)
 
@@ -231,7 +292,7 @@ def sweep(tasks, backend: str = "local", workers: int = 2, address: str | None =
         raise ValueError(f"backend must be 'local' or 'ray', got {backend!r}")
     if int(workers) < 1:
         raise ValueError(f"workers must be ≥ 1, got {workers!r}")
-    todo = [t for t in tasks if not t.done]
+    todo = [t for t in tasks if not is_finished(t)]
     with tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc="sweep", unit="run", disable=not progress) as bar:
         if backend == "ray":
             _sweep_ray(todo, workers, address, bar)
@@ -246,11 +307,25 @@ def sweep(tasks, backend: str = "local", workers: int = 2, address: str | None =
             # a plain fork would copy this process's threads)
             context = multiprocessing.get_context("forkserver")
             context.set_forkserver_preload(["torch", "cqp_env.env", "cqp_env.runner", "learners"])
-            with ProcessPoolExecutor(max_workers=int(workers), mp_context=context) as pool:
-                for future in as_completed([pool.submit(_run_task, t) for t in todo]):
-                    future.result()
-                    bar.update()
+            _run_pool(context, int(workers), todo, bar)
     return [t.stem for t in tasks]
+
+
+def _run_pool(context, workers: int, todo, bar):
+    """The tasks on a pool of `workers` processes; on Ctrl-C, SIGTERM or a failed run the runs still going are
+    stopped at once, not when they end."""
+    # the resource tracker (started with the pool) would warn of the semaphores of a terminated pool, which it frees
+    os.environ.setdefault("PYTHONWARNINGS", "ignore:resource_tracker:UserWarning")
+    pool = context.Pool(workers, initializer=ignore_interrupts)
+    try:
+        for _ in pool.imap_unordered(_run_task, todo):
+            bar.update()
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
 
 
 def _sweep_ray(todo, workers, address, bar):
@@ -269,6 +344,10 @@ def _sweep_ray(todo, workers, address, bar):
             ready, pending = ray.wait(pending, num_returns=1)
             ray.get(ready)
             bar.update(len(ready))
+    except BaseException:  # Ctrl-C, SIGTERM or a failed run: stop the runs still going
+        for ref in pending:
+            ray.cancel(ref, force=True)
+        raise
     finally:
         if started_here:
             ray.shutdown()

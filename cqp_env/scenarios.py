@@ -49,6 +49,7 @@ TOP_KEYS = {"name", "description", "segments", "env", "learners", "seeds", "metr
 DEFAULT_LEARNERS = ("frozen", "adagrad", "adagrad-reset")
 WORLD_RANGES = {"training": 1000, "calibration": 2000, "evaluation": 3000}  # DESIGN: three disjoint ranges
 WORLDS = ("fixed", *WORLD_RANGES)
+SHIPPED_DIR = Path(__file__).resolve().parents[1] / "scenarios"  # the scenarios a name alone finds
 RANGE_SEGMENTS, RANGE_RUN_SEEDS = 10, 100  # base + 10·k + i stays inside its range of 1000 seeds
 
 
@@ -189,12 +190,13 @@ class _Reader:
 
 
 def load_scenario(source) -> Scenario:
-    """Read and validate a scenario from a YAML file path or an already-parsed mapping."""
+    """Read and validate a scenario from a YAML file path, the name of a shipped scenario
+    (``problems_switch_small``: ``scenarios/problems_switch_small.yaml``, from any folder) or a parsed mapping."""
     if isinstance(source, Scenario):
         return source
     if isinstance(source, dict):
         return _build(source, _Reader("<scenario mapping>", {}), base=Path.cwd(), path=None)
-    path = Path(source).expanduser()
+    path = scenario_path(source)
     try:
         text = path.read_text()
     except OSError as error:
@@ -214,11 +216,19 @@ def load_scenario(source) -> Scenario:
     return _build(data, reader, base=path.parent, path=path)
 
 
+def scenario_path(source) -> Path:
+    """The file a scenario argument names: the path itself when it exists, else the shipped scenario of that name."""
+    path = Path(source).expanduser()
+    shipped = SHIPPED_DIR / f"{path.name.removesuffix('.yaml')}.yaml"
+    return shipped if not path.exists() and path.parent == Path(".") and shipped.is_file() else path
+
+
 def derived_mapping(path, **changes) -> dict:
     """A validated scenario file as a plain mapping with its paths made absolute and top-level keys replaced
     by `changes` — to write a variant of a scenario elsewhere (e.g. a shorter one for a demo)."""
+    path = scenario_path(path)
     scenario = load_scenario(path)
-    data = yaml.safe_load(Path(path).expanduser().read_text())
+    data = yaml.safe_load(path.read_text())
     for raw, segment in zip(data["segments"], scenario.segments):
         if "source" in raw:
             raw["source"] = str(segment.spec)

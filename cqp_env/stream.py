@@ -45,6 +45,23 @@ class StreamFrame:
         return None if self.source is None else self.source.frame(self.position)
 
 
+class StandInWarning(UserWarning):
+    """A scenario's KITTI drive is absent and its simulated stand-in runs instead."""
+
+
+_WARNED = set()  # (segment, drive spec, stand-in spec) already warned about in this process
+
+
+def warn_stand_in(segment) -> None:
+    """Warn once per process that `segment`'s KITTI drive is absent and its stand-in is used."""
+    key = (segment.name, str(segment.spec), str(segment.stand_in))
+    if key not in _WARNED:
+        _WARNED.add(key)
+        warnings.warn(f"segment {segment.name!r}: KITTI drive {segment.spec.argument} is absent "
+                      f"({segment.spec.folder()}); using its simulated stand-in {segment.stand_in}",
+                      StandInWarning, stacklevel=3)
+
+
 class ScenarioStream:
     """Random access to the frames of a scenario for one run seed; frame sources are prepared on first use.
 
@@ -56,7 +73,12 @@ class ScenarioStream:
         self.scenario, self.seed = scenario, int(seed)
         self.world_seeds = scenario.world_seeds(run_seed)  # of each segment
         self.cache_dir = Path(cache_dir).expanduser() if cache_dir else default_cache_dir()
-        self.substitutions = []           # (segment, kitti spec, stand-in spec) when a drive was absent
+        # (segment, kitti spec, stand-in spec) of each segment whose KITTI drive is absent, warned once per process
+        self.substitutions = []
+        for k, segment in enumerate(scenario.segments):
+            if segment.kind == "kitti" and self.source_key(k)[0] == segment.stand_in:
+                warn_stand_in(segment)
+                self.substitutions.append((segment.name, str(segment.spec), str(segment.stand_in)))
         # (spec, world seed) -> FrameSource; they do not depend on the run seed, so streams may share them
         self._sources = {} if sources is None else sources
         self._starts = np.cumsum([0] + [s.frames for s in scenario.segments])
@@ -128,15 +150,9 @@ class ScenarioStream:
     def _source(self, k: int):
         """The FrameSource of segment k; segments reading the same source in the same world share one."""
         segment = self.scenario.segments[k]
-        key = self._source_key(k)
-        substituted = segment.kind == "kitti" and key[0] == segment.stand_in
-        if substituted and segment.name not in {name for name, _, _ in self.substitutions}:
-            warnings.warn(f"segment {segment.name!r}: KITTI drive {segment.spec.argument} is absent "
-                          f"({segment.spec.folder()}); using its simulated stand-in {segment.stand_in}",
-                          stacklevel=2)
-            self.substitutions.append((segment.name, str(segment.spec), str(segment.stand_in)))
+        key = self.source_key(k)
         if key not in self._sources:
-            readers = [i for i in range(len(self.scenario.segments)) if self._source_key(i) == key]
+            readers = [i for i in range(len(self.scenario.segments)) if self.source_key(i) == key]
             needed = max(self._frames_needed(i) for i in readers)
             self._sources[key] = FrameSource(key[0], frames=needed, seed=key[1], cache_dir=self.cache_dir)
         source = self._sources[key]
@@ -145,7 +161,7 @@ class ScenarioStream:
                              f"the scenario asks for frames up to {segment.stop}")
         return source
 
-    def _source_key(self, k: int):
+    def source_key(self, k: int):
         """(spec, world seed) that segment k reads: a KITTI drive by its folder, or its stand-in when the
         drive is absent; None for random problems."""
         segment = self.scenario.segments[k]

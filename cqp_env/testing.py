@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -23,17 +22,7 @@ from cqp_env.env import SegmentationStream
 from cqp_env.runner import run_episode, summarise
 from cqp_env.scenarios import load_scenario
 
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 METRICS = ("recovery", "accuracy", "macro_f1", "loss")
-
-
-def resolve_scenario(scenario):
-    """A scenario mapping, a path, or the name of a shipped scenario file (``scenarios/<name>.yaml``)."""
-    if isinstance(scenario, (str, Path)) and not Path(scenario).exists():
-        shipped = SCENARIO_DIR / f"{Path(scenario).stem}.yaml"
-        if shipped.exists():
-            return str(shipped)
-    return scenario
 
 
 def _learner(spec):
@@ -104,7 +93,7 @@ def compare_learners(learners, scenario, seeds=(0, 1, 2), within=None, env_optio
     ``learners``: spec strings (``"adagrad:lr=0.05"``), `learners.Learner` instances (copied per run) or
     factories, as a list or a mapping label -> learner. ``env_options`` override the scenario's ``env``.
     """
-    spec = load_scenario(resolve_scenario(scenario))
+    spec = load_scenario(scenario)
     if not spec.switch_frames():
         raise ValueError(f"scenario {spec.name!r} has no switch to recover from")
     within = spec.recovery_frames if within is None else int(within)

@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 import learners
-from cqp_env.testing import Comparison, _learner, assert_recovers, compare_learners, resolve_scenario
+from cqp_env.scenarios import load_scenario
+from cqp_env.testing import Comparison, _learner, assert_recovers, compare_learners
 
 # a smaller copy of scenarios/problems_switch_small.yaml: +1.5 building-logit bias after 15 frames
 SWITCH = {
@@ -57,9 +58,14 @@ def test_assert_recovers_passes_and_fails_with_the_table():
         assert_recovers("frozen", baseline="frozen", scenario=SWITCH, seeds=(0,))
 
 
-def test_scenario_name_resolves_to_shipped_file():
-    assert resolve_scenario("problems_switch_small").endswith("scenarios/problems_switch_small.yaml")
-    assert resolve_scenario(SWITCH) is SWITCH
+def test_scenario_name_resolves_to_shipped_file_from_any_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for name in ("problems_switch_small", "problems_switch_small.yaml"):
+        assert str(load_scenario(name).path).endswith("scenarios/problems_switch_small.yaml")
+    (tmp_path / "problems_switch_small.yaml").write_text("name: mine\nsegments: [{name: a, problems: {m: 20}, frames: 2}]\n")
+    assert load_scenario("problems_switch_small.yaml").name == "mine"  # a file of that name here comes first
+    with pytest.raises(ValueError, match="no_such_scenario"):
+        load_scenario("no_such_scenario")
 
 
 def test_errors():

@@ -134,7 +134,7 @@ def test_report_shows_headroom_and_regret_when_oracle_files_exist(scenario, tmp_
     oracle = json.loads((out / "tiny" / "oracle__seed0.json").read_text())
     headroom = sum(np.sum(s["frame_accuracy"]["oracle"]) - np.sum(s["frame_accuracy"]["frozen"]) for s in oracle["segments"])
     frozen_row = text.split("Regret")[1].split("| frozen | 1 |")[1].split("\n")[0]
-    assert frozen_row.strip(" |").split(" | ")[-1] == f"{headroom:.4f} ± 0.0000"  # frozen's regret is the headroom
+    assert frozen_row.strip(" |").split(" | ")[-1] == f"{headroom:.4f}"  # one seed, no interval; frozen's regret is the headroom
     folder = out / "tiny"
     assert (folder / "regret.png").stat().st_size > 10000 and "](regret.png)" in (folder / "report.md").read_text()
 

@@ -141,12 +141,14 @@ def test_absent_kitti_drive_falls_back_to_stand_in_with_a_warning(tmp_path, monk
         segments:
           - {name: drive, source: kitti:absent/2011_09_26_drive_0093_sync, stand_in: synthetic:urban-traffic, frames: 3}
         """)
-    stream = stream_module.ScenarioStream(load_scenario(path), cache_dir=tmp_path / "cache")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
+        stream = stream_module.ScenarioStream(load_scenario(path), cache_dir=tmp_path / "cache")
         stream.prepare()
-    assert opened == ["synthetic:urban-traffic"]
-    assert any("absent" in str(w.message) and "stand-in" in str(w.message) for w in caught)
+        stream_module.ScenarioStream(load_scenario(path), cache_dir=tmp_path / "cache").prepare()
+    assert set(opened) == {"synthetic:urban-traffic"}
+    absent = [w for w in caught if "absent" in str(w.message) and "stand-in" in str(w.message)]
+    assert len(absent) == 1 and absent[0].category is stream_module.StandInWarning  # once per process
     assert stream.substitutions == [("drive", f"kitti:{(tmp_path / 'absent/2011_09_26_drive_0093_sync').resolve()}",
                                      "synthetic:urban-traffic")]
 

@@ -1,9 +1,11 @@
 """Sub-commands of `cqp-env`: each module has HELP, configure(parser) and run(args) -> int."""
+import dataclasses
 from pathlib import Path
 
 import yaml
 
-from cqp_env.scenarios import fixed_worlds_mapping, load_scenario
+import learners
+from cqp_env.scenarios import WORLDS, EnvOptions, fixed_worlds_mapping, load_scenario
 from cqp_env.storage import write_text_atomic
 
 
@@ -28,7 +30,7 @@ def add_kitti_option(parser):
 def add_worlds_option(parser):
     """`--worlds RANGE`: run on other worlds than the scenario's `worlds:`."""
     parser.add_argument("--worlds", metavar="RANGE",
-                        help="fixed (each segment's own seed) or a range of world seeds: training, calibration "
+                        choices=WORLDS, help="fixed (each segment's own seed) or a range of world seeds: training, calibration "
                              "or evaluation (run seed k gives segment i the seed base + 10·k + i); "
                              "default: the scenario's")
 
@@ -41,3 +43,29 @@ def scenario_for_run(path, seed: int, worlds, out) -> str:
     mapping = fixed_worlds_mapping(path, seed, worlds)
     target = Path(out) / ".scenarios" / f"{mapping['name']}__seed{seed}.yaml"
     return str(write_text_atomic(target, yaml.safe_dump(mapping, sort_keys=False)))
+
+
+def check_runs(scenarios, learner_specs, overrides: dict, seeds=None, worlds=None) -> list:
+    """Every scenario, learner spec, `--set` option and run seed of a command, checked before any work starts;
+    returns the loaded scenarios. A bad one is a ValueError naming it, with a close match where there is one."""
+    from cqp_env.env import SegmentationStream  # noqa: PLC0415 - the env loads the crf and torch
+
+    known = [f.name for f in dataclasses.fields(EnvOptions)]
+    for key in overrides:
+        if key not in known:
+            raise ValueError(f"--set {key}=…: unknown env option {key!r}{learners.did_you_mean(key, known)}; "
+                             f"accepted: {', '.join(known)}")
+    for spec in learner_specs or ():
+        learners.check_spec(spec)
+    loaded = []
+    for path in scenarios:
+        scenario = load_scenario(path)
+        try:
+            SegmentationStream(scenario, **overrides)
+        except TypeError as error:
+            raise ValueError(f"--set: {error}") from None
+        for seed in seeds if seeds is not None else scenario.seeds:
+            if worlds not in (None, "fixed") or scenario.worlds != "fixed":
+                dataclasses.replace(scenario, worlds=worlds or scenario.worlds).world_seeds(seed)
+        loaded.append(scenario)
+    return loaded

@@ -41,7 +41,9 @@ def run(args) -> int:
         prepare_scenarios([scenario], out)
     sweep(sweep_tasks([scenario], None, None, out), workers=args.workers)
     print(write_report(out))
-    print(f"plots: {out}/{mapping['name']}/ (accuracy.png, theta_*.png, recovery.png)")
+    folder = out / mapping["name"]
+    print(f"results: {folder}/ (a CSV per frame and a JSON summary per learner); "
+          f"report: {folder / 'report.md'} with accuracy.png, theta_*.png and recovery.png")
     return 0
 
 

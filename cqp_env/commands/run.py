@@ -1,7 +1,7 @@
 """`cqp-env run SCENARIO`: each learner over the scenario (per-frame CSV + JSON summary per learner and seed)."""
 from __future__ import annotations
 
-from cqp_env.commands import add_kitti_option, add_worlds_option, parse_overrides, scenario_for_run
+from cqp_env.commands import add_kitti_option, add_worlds_option, check_runs, parse_overrides, scenario_for_run
 
 HELP = "run learners over a scenario; results (CSV per frame, JSON summary) are resumable per learner"
 
@@ -20,18 +20,18 @@ def configure(parser):
 
 
 def run(args) -> int:
-    import learners  # noqa: PLC0415
-    from cqp_env.runner import run_one  # noqa: PLC0415
-    from cqp_env.scenarios import load_scenario  # noqa: PLC0415
+    from cqp_env.runner import RunTask, run_one  # noqa: PLC0415
 
-    scenario = load_scenario(args.scenario)
     overrides = parse_overrides(args.set)
-    for learner in args.learner or ():  # every spec checked before the first run starts
-        learners.check_spec(learner)
+    (scenario,) = check_runs([args.scenario], args.learner, overrides, args.seed, args.worlds)
+    seeds = args.seed if args.seed is not None else scenario.seeds
+    paths = {seed: scenario_for_run(args.scenario, seed, args.worlds, args.out) for seed in seeds}
     for learner in args.learner or scenario.learners:
-        for seed in args.seed if args.seed is not None else scenario.seeds:
-            path = scenario_for_run(args.scenario, seed, args.worlds, args.out)
-            summary = run_one(path, learner, seed, args.out, overrides, cache_dir=args.cache)
+        for seed in seeds:
+            summary = run_one(paths[seed], learner, seed, args.out, overrides, cache_dir=args.cache)
             print(f"{summary['scenario']}  {learner:<24} seed {seed}: accuracy {summary['accuracy']:.4f}  "
                   f"macro F1 {summary['macro_f1']:.4f}  recovery {summary['recovery']:.4f}")
+    folder = RunTask(paths[seeds[0]], "x", 0, args.out).stem.parent
+    print(f"results: {folder}/ (a CSV per frame and a JSON summary per learner and seed); "
+          f"`cqp-env report {args.out}` writes the tables and plots")
     return 0

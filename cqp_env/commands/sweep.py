@@ -1,7 +1,7 @@
 """`cqp-env sweep SCENARIO...`: scenarios × learners × seeds on a process pool or Ray; finished runs are kept."""
 from __future__ import annotations
 
-from cqp_env.commands import add_kitti_option, add_worlds_option, parse_overrides, scenario_for_run
+from cqp_env.commands import add_kitti_option, add_worlds_option, check_runs, parse_overrides, scenario_for_run
 
 HELP = "sweep scenarios x learners x seeds on a local process pool or Ray (resumable)"
 
@@ -22,11 +22,9 @@ def configure(parser):
 def run(args) -> int:
     from dataclasses import replace  # noqa: PLC0415
 
-    import learners  # noqa: PLC0415
     from cqp_env.runner import sweep, sweep_tasks  # noqa: PLC0415
 
-    for learner in args.learners or ():  # every spec checked before the first run starts
-        learners.check_spec(learner)
+    check_runs(args.scenarios, args.learners, parse_overrides(args.set), args.seeds, args.worlds)
     tasks = [replace(task, scenario=scenario_for_run(task.scenario, task.seed, args.worlds, args.out))
              for task in sweep_tasks(args.scenarios, args.learners, args.seeds, args.out, parse_overrides(args.set))]
     sweep(tasks, backend=args.backend, workers=args.workers, address=args.address)

@@ -26,6 +26,7 @@ from cqp_env.perception.pipeline import (
 from cqp_env.problem import FrameProblem, ProblemError
 from cqp_env.sources.spec import open_source
 from cqp_env.storage import write_text_atomic
+from cqp_env.workers import ignore_interrupts
 
 MANIFEST = "manifest.json"
 FRAME_FILE = "frame_{:06d}.npz"
@@ -84,6 +85,7 @@ def opened_source(spec):
 
 
 def _start_worker(spec, settings_values, plda_path, fcn_path, threads):
+    ignore_interrupts()
     import torch
 
     if threads:
@@ -123,7 +125,7 @@ def prepare_source(spec, out_dir, frames: int | None = None, settings: Perceptio
     paths = [frame_path(directory, i) for i in range(total)]
     missing = [i for i, path in enumerate(paths) if cached_problem(path, i, settings.hash) is None]
     bar = tqdm(total=total, initial=total - len(missing), desc=f"prepare {directory.name}", unit="frame",
-               disable=not progress)
+               disable=not progress or not missing)  # no bar for frames already cached
     initargs = (spec, settings.to_dict(), plda_path, fcn_path, 1 if workers > 1 else 0)
     if workers == 1 or len(missing) <= 1:
         _WORKER.update(source=source, settings=settings, models=models)

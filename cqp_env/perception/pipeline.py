@@ -105,14 +105,27 @@ class PerceptionModels:
         """
         from cqp_env.perception import fcn, plda
 
-        paths = {"pLDA": Path(plda_path) if plda_path else plda.PRETRAINED_PATH}
-        if use_fcn:
-            paths["FCN"] = Path(fcn_path) if fcn_path else fcn.PRETRAINED_PATH
-        for name, path in paths.items():
-            if not path.is_file():
-                raise FileNotFoundError(f"{path}: {name} model file not found (train one with `cqp-env train` / `train-fcn`)")
-        digest = hashlib.sha256(b"".join(path.read_bytes() for path in paths.values())).hexdigest()[:16]
-        return cls(plda.PLDA.load(paths["pLDA"]), fcn.ForegroundFCN.load(paths["FCN"]) if use_fcn else None, digest)
+        paths = model_paths(plda_path, fcn_path, use_fcn)
+        return cls(plda.PLDA.load(paths["pLDA"]), fcn.ForegroundFCN.load(paths["FCN"]) if use_fcn else None,
+                   models_digest(paths))
+
+
+def model_paths(plda_path=None, fcn_path=None, use_fcn: bool = True) -> dict:
+    """{"pLDA": path[, "FCN": path]} of the model files (default: the shipped ones); a missing one is an error."""
+    from cqp_env.perception import fcn, plda
+
+    paths = {"pLDA": Path(plda_path) if plda_path else plda.PRETRAINED_PATH}
+    if use_fcn:
+        paths["FCN"] = Path(fcn_path) if fcn_path else fcn.PRETRAINED_PATH
+    for name, path in paths.items():
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: {name} model file not found (train one with `cqp-env train` / `train-fcn`)")
+    return paths
+
+
+def models_digest(paths: dict) -> str:
+    """16-hex-digit digest of the model files' bytes: what prepared frames and run results are keyed by."""
+    return hashlib.sha256(b"".join(Path(path).read_bytes() for path in paths.values())).hexdigest()[:16]
 
 
 def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels) -> FrameProblem:

@@ -28,6 +28,7 @@ from cqp_env.sources.frame import Calibration
 from cqp_env.sources.kitti import EARTH_RADIUS, OXTS_FIELDS, KittiFormatError, mercator, read_oxts
 from cqp_env.sources.synthetic import SyntheticDrive
 from cqp_env.storage import write_bytes_atomic
+from cqp_env.workers import ignore_interrupts
 
 SYNTHETIC_DATE = "2000_01_01"  # recording "day" of every simulated drive; timestamps count from its midnight
 CALIB_TIME = "01-Jan-2000 00:00:00"
@@ -147,6 +148,8 @@ _WORKER = {}  # the drive a pool worker simulates, set by `_start_worker`
 
 def _start_worker(drive):
     """Pool initializer: one thread per worker for BLAS, OpenMP and OpenCV, so workers do not oversubscribe cores."""
+    ignore_interrupts()
+
     cv2.setNumThreads(1)
     threadpool_limits(limits=1)
     _WORKER["drive"] = drive

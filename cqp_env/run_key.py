@@ -1,0 +1,74 @@
+"""The key of a run's result: a digest of everything that changes it, so that a rerun after a change redoes
+the run instead of reusing a stale result.
+
+What it covers: the scenario's content (segments, their sources as resolved for this run seed — a KITTI
+drive or its stand-in, the simulated profile's knobs or the prepared folder's manifest — world seeds,
+blends and knobs, recovery frames, metrics), the env options after overrides with the loss they resolve
+to, the perception models and settings (for frame segments), the learner with all its hyperparameters,
+and the run seed. The scenario's name, description, learner list and seed list are not in it: they
+choose runs, not what a run computes.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from pathlib import Path
+
+from cqp_env.perception.cache import load_prepared
+from cqp_env.perception.pipeline import PIPELINE_VERSION, PerceptionSettings, model_paths, models_digest
+from cqp_env.stream import ScenarioStream
+
+
+def run_key(env, learner, seed: int) -> dict:
+    """{"digest": 16 hex digits, "fields": what it digests} of one run of `learner` (a Learner) on `env`
+    (a SegmentationStream, not yet reset) with run seed `seed`."""
+    scenario = env.scenario
+    stream = ScenarioStream(scenario, run_seed=int(seed))
+    segments = [_segment_fields(segment, stream.source_key(k)) for k, segment in enumerate(scenario.segments)]
+    fields = {
+        "segments": segments,
+        "recovery_frames": scenario.recovery_frames,
+        "metrics": list(scenario.metrics),
+        "env": _plain(dataclasses.asdict(env.options)),
+        "loss": repr(env.loss_weights),
+        "learner": repr(learner),
+        "seed": int(seed),
+    }
+    if any(segment.kind != "problems" for segment in scenario.segments):
+        fields["perception"] = {"models": models_digest(model_paths()), "settings": PerceptionSettings().hash,
+                                "pipeline": PIPELINE_VERSION}
+    text = json.dumps(fields, sort_keys=True, default=str)
+    return {"digest": hashlib.sha256(text.encode()).hexdigest()[:16], "fields": fields}
+
+
+def _segment_fields(segment, source_key) -> dict:
+    """A segment as it runs: its range, join and knobs, and the source it reads with that source's content."""
+    fields = {"name": segment.name, "kind": segment.kind, "start": segment.start, "stop": segment.stop,
+              "blend": segment.blend, "knobs": _plain(segment.knobs)}
+    if source_key is None:  # random problems: the world seed seeds them
+        fields["seed"] = segment.seed
+        return fields
+    spec, world_seed = source_key
+    fields.update(source=str(spec), world_seed=int(world_seed), content=_source_content(spec))
+    return fields
+
+
+def _source_content(spec) -> str:
+    """What a source's frames depend on beyond its spec: a simulated profile's knobs (it may be a user file
+    that was edited), a prepared folder's manifest; a KITTI folder is its files."""
+    if spec.kind == "synthetic":
+        return hashlib.sha256(repr(spec.profile()).encode()).hexdigest()[:16]
+    if spec.kind == "prepared":
+        manifest = load_prepared(spec.folder()).manifest
+        return hashlib.sha256(json.dumps(manifest, sort_keys=True).encode()).hexdigest()[:16]
+    return str(Path(spec.folder()).resolve())
+
+
+def _plain(value):
+    """Tuples and nested mappings as JSON-able lists and dicts, with sorted keys."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in sorted(value.items())}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value

@@ -1,0 +1,148 @@
+"""Can an RL agent learn when to speed up or slow down ADAGRAD? PPO on `LearningRateControl`.
+
+PPO (stable-baselines3) trains on training worlds of a problem-level switch scenario, with the accuracy
+reward (ground truth: allowed in training, never at deployment). Its deterministic policy is then scored on
+evaluation worlds it never saw, beside the base learner alone (a = 0: plain ADAGRAD) and a frozen Θ, as
+recovery (mean accuracy over the frames after the switch) with 95 % t intervals over worlds.
+
+    .venv/bin/python examples/ppo_learning_rate.py --timesteps 20000 --worlds 5 --out results/ppo_example
+
+Writes OUT/ppo_learning_rate.json (every world's figures, the command and the seeds) and
+OUT/ppo_learning_rate.png (recovery per world); the trained policy is OUT/ppo_policy.zip.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+from tqdm import tqdm
+
+import cqp_env  # noqa: F401 - registers the env
+import learners
+from cqp_env.metrics import student_interval
+from cqp_env.runner import run_episode, summarise
+from cqp_env.scenarios import derived_mapping, load_scenario
+from cqp_env.storage import write_text_atomic
+from cqp_env.wrappers import LearningRateControl
+
+ENV_ID = "cqp_env/SegmentationStream-v0"
+
+
+def scenario(name: str, worlds: str) -> dict:
+    """The shipped scenario `name` with its worlds taken from a range (run seed k → worlds base + 10k + i)."""
+    return derived_mapping(name, worlds=worlds)
+
+
+class ProgressBar(BaseCallback):
+    """Advances a tqdm bar by one per environment step of training."""
+
+    def __init__(self, bar):
+        super().__init__()
+        self.bar = bar
+
+    def _on_step(self) -> bool:
+        self.bar.update(self.training_env.num_envs)
+        return True
+
+
+class EpisodeWorlds(gym.Wrapper):
+    """Each episode on the next run seed's worlds (0, 1, …, n − 1, 0, …): the agent trains on n worlds, not one."""
+
+    def __init__(self, env, n: int):
+        super().__init__(env)
+        self.n, self.episode = int(n), 0
+
+    def reset(self, *, seed=None, options=None):
+        world, self.episode = self.episode % self.n, self.episode + 1
+        return self.env.reset(seed=world, options=options)
+
+
+def recovery_of_policy(model, mapping, seed: int) -> float:
+    """Recovery of ADAGRAD whose step the trained agent scales, on the worlds of run seed `seed`."""
+    env = LearningRateControl(gym.make(ENV_ID, scenario=mapping), learner="adagrad", reward="accuracy")
+    obs, info = env.reset(seed=seed)
+    rows, terminated = [], False
+    while not terminated:
+        action, _ = model.predict(obs, deterministic=True)
+        obs, _, terminated, _, info = env.step(action)
+        if info.get("segmented"):
+            rows.append({"frame": info["eval_frame"], "accuracy": info["accuracy"], "learner_resets": 0})
+    spec = load_scenario(mapping)
+    return summarise(rows, spec.switch_frames(), spec.recovery_frames)["recovery"]
+
+
+def recovery_of_learner(name: str, mapping, seed: int) -> float:
+    """Recovery of a plain learner on the worlds of run seed `seed`."""
+    env = gym.make(ENV_ID, scenario=mapping).unwrapped
+    rows, _ = run_episode(env, learners.make(name), seed)
+    spec = load_scenario(mapping)
+    return summarise(rows, spec.switch_frames(), spec.recovery_frames)["recovery"]
+
+
+def plot(figures: dict, path: Path):
+    """Recovery per evaluation world, one marker per policy."""
+    import matplotlib  # noqa: PLC0415
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for offset, (name, values) in zip((-0.2, 0.0, 0.2), figures.items()):
+        ax.plot(np.arange(len(values)) + offset, values, "o", label=name)
+    ax.set_xlabel("evaluation world (run seed)")
+    ax.set_ylabel("recovery (accuracy after the switch)")
+    ax.set_title(f"PPO-scaled ADAGRAD vs ADAGRAD vs frozen Θ ({len(next(iter(figures.values())))} worlds)",
+                 fontsize=10)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--scenario", default="problems_switch_small", help="a shipped problem-level scenario")
+    parser.add_argument("--timesteps", type=int, default=20000, help="PPO training steps (default 20000)")
+    parser.add_argument("--worlds", type=int, default=5, help="evaluation worlds (run seeds 0..N-1)")
+    parser.add_argument("--training-worlds", type=int, default=20, help="training worlds PPO cycles through")
+    parser.add_argument("--out", default="results/ppo_example")
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    training = scenario(args.scenario, "training")
+    env = EpisodeWorlds(LearningRateControl(gym.make(ENV_ID, scenario=training), learner="adagrad",
+                                            reward="accuracy"), args.training_worlds)
+    model = PPO("MlpPolicy", env, n_steps=256, batch_size=64, n_epochs=4, gamma=0.98, seed=0, verbose=0)
+    with tqdm(total=args.timesteps, desc="PPO training", unit="step") as bar:
+        model.learn(total_timesteps=args.timesteps, callback=ProgressBar(bar))
+    model.save(out / "ppo_policy")
+
+    evaluation = scenario(args.scenario, "evaluation")
+    figures = {"ppo-scaled adagrad": [], "adagrad": [], "frozen": []}
+    for seed in tqdm(range(args.worlds), desc="evaluation worlds", unit="world"):
+        figures["ppo-scaled adagrad"].append(recovery_of_policy(model, evaluation, seed))
+        figures["adagrad"].append(recovery_of_learner("adagrad", evaluation, seed))
+        figures["frozen"].append(recovery_of_learner("frozen", evaluation, seed))
+    summary = {name: dict(zip(("mean", "interval"), student_interval(values)), per_world=values)
+               for name, values in figures.items()}
+    record = {"command": " ".join([Path(sys.argv[0]).name, *(argv or sys.argv[1:])]), "scenario": args.scenario,
+              "training_run_seeds": list(range(args.training_worlds)),
+              "evaluation_run_seeds": list(range(args.worlds)), "timesteps": args.timesteps, "recovery": summary}
+    write_text_atomic(out / "ppo_learning_rate.json", json.dumps(record, indent=1))
+    plot(figures, out / "ppo_learning_rate.png")
+    for name, entry in summary.items():
+        print(f"{name:<20} recovery {entry['mean']:.3f} ± {entry['interval']:.3f}  per world "
+              + " ".join(f"{v:.3f}" for v in entry["per_world"]))
+    print(f"written: {out}/ppo_learning_rate.json, {out}/ppo_learning_rate.png, {out}/ppo_policy.zip")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
