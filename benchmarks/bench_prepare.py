@@ -6,7 +6,8 @@ processes, at full resolution.
     nice -n 10 .venv/bin/python benchmarks/bench_prepare.py --source DRIVE --frames 10   # e.g. a `cqp-env synth` drive
 
 Stage times come from FrameProblem.meta["timings"] of in-process runs after one warm-up frame (torch
-initialises on first use); each frame is also segmented by `skimage.segmentation.slic` (n_segments=1600,
+initialises on first use): each stage's own work, wherever it ran; the whole frame is the wall clock of
+`prepare_frame`, which runs the laser side and the FCN beside SLIC and the features; each frame is also segmented by `skimage.segmentation.slic` (n_segments=1600,
 compactness=20, default threads: scikit-image is a test dependency), alternating with the preparation so
 that both see the same load. `--passes` passes over the frames each give one ratio (whole preparation over
 scikit-image's SLIC, summed over the frames), reported as median and range over the passes; stage times are
@@ -87,24 +88,26 @@ def main():
 
     prepare_frame(source.frame(0), settings, models)  # warm-up
     frames = [source.frame(i) for i in range(n)]
-    rows, reference = [], []
+    rows, reference, walls = [], [], []
     for _ in tqdm(range(args.passes), desc=f"stage timing, {n} frames a pass", unit="pass"):
         for frame in frames:
             start = time.perf_counter()
             slic(frame.image, n_segments=1600, compactness=20.0, start_label=0)
             reference.append(time.perf_counter() - start)
+            start = time.perf_counter()
             problem = prepare_frame(frame, settings, models)
+            walls.append(time.perf_counter() - start)
             rows.append([problem.meta["timings"][s] for s in STAGES])
-    rows, reference = np.array(rows), np.array(reference)
-    total = rows.sum(1)
+    rows, reference, total = np.array(rows), np.array(reference), np.array(walls)
     ratios = total.reshape(args.passes, n).sum(1) / reference.reshape(args.passes, n).sum(1)
     print(f"source {source.identity}: {n} frames × {args.passes} passes, machine load average "
           f"{os.getloadavg()[0]:.1f} at the end, image {frame.image.shape[1]}×{frame.image.shape[0]}, "
           f"~{len(frame.points)} points, m ≈ {problem.m}")
     print(f"{'stage':<12}{'mean s':>9}{'median s':>10}{'share':>8}   (every frame of every pass)")
     for name, column in zip(STAGES, rows.T):
-        print(f"{name:<12}{column.mean():>9.3f}{np.median(column):>10.3f}{column.sum() / total.sum():>8.1%}")
-    print(f"{'total':<12}{total.mean():>9.3f}{np.median(total):>10.3f}")
+        print(f"{name:<12}{column.mean():>9.3f}{np.median(column):>10.3f}{column.sum() / rows.sum():>8.1%}")
+    print(f"{'whole frame':<12}{total.mean():>9.3f}{np.median(total):>10.3f}   (wall clock of prepare_frame; the laser "
+          f"side and the FCN run beside SLIC and the features, so the stages add up to more)")
     print(f"{'skimage SLIC':<12}{reference.mean():>9.3f}{np.median(reference):>10.3f}   (reference, same frames, same run)")
     print(f"whole preparation / scikit-image SLIC alone = {np.median(ratios):.2f} median over {args.passes} passes, "
           f"range {ratios.min():.2f}–{ratios.max():.2f} (target ≤ 1; per pass: {' '.join(f'{r:.2f}' for r in ratios)}); "

@@ -72,14 +72,19 @@ def dissimilarity(edges, mean_colour, centroids, histograms, diagonal):
     return np.clip((colour + location + texture) / 3.0, 0.0, 1.0)
 
 
-def build_graph(image, superpixels, m, centroids, size, features, neighbours=10.0, zeta=None):
-    """Edges (E×2, i < j), dis (E,) in [0, 1] and the ζ used, for one frame's superpixels."""
+def graph_layout(image, superpixels, m, centroids, size, neighbours=10.0, zeta=None):
+    """The graph's parts that need no features: (edges E×2 of Eq. 3.2, mean HSV-cone colour m×3, the ζ used)."""
     if zeta is None:
         zeta = neighbour_threshold(centroids, neighbours)
     elif zeta <= 0:
         raise ValueError(f"zeta must be > 0, got {zeta}")
-    edges = neighbour_edges(centroids, zeta)
+    return neighbour_edges(centroids, zeta), hsv_cone_means(image, superpixels, m, size), zeta
+
+
+def build_graph(image, superpixels, m, centroids, size, features, neighbours=10.0, zeta=None, layout=None):
+    """Edges (E×2, i < j), dis (E,) in [0, 1] and the ζ used, for one frame's superpixels (`layout`: the
+    frame's graph_layout, when it was computed beforehand)."""
+    edges, mean_colour, zeta = layout or graph_layout(image, superpixels, m, centroids, size, neighbours, zeta)
     height, width = superpixels.shape
-    mean_colour = hsv_cone_means(image, superpixels, m, size)
     dis = dissimilarity(edges, mean_colour, centroids, features[:, FEATURE_LAYOUT["hsv_hist"]], np.hypot(height, width))
     return edges, dis, zeta

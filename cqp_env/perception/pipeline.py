@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
@@ -17,7 +19,7 @@ from cqp_env.classes import N_CLASSES, UNLABELLED
 from cqp_env.perception.association import LaserAssociation, associate_superpixels
 from cqp_env.perception.clusters import euclidean_clusters
 from cqp_env.perception.features import superpixel_features
-from cqp_env.perception.graph import build_graph
+from cqp_env.perception.graph import build_graph, graph_layout
 from cqp_env.perception.ground import GroundPlane, GroundPlaneError, fit_ground_plane, nominal_ground_plane
 from cqp_env.perception.projection import ImageProjection, project_to_image
 from cqp_env.perception.references import agree_labels, differ_sets
@@ -129,35 +131,53 @@ def models_digest(paths: dict) -> str:
 
 
 def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels) -> FrameProblem:
-    """Build one frame's CRF problem; `meta` holds provenance, laser statistics and seconds per stage."""
+    """Build one frame's CRF problem; `meta` holds provenance, laser statistics and seconds per stage.
+
+    The laser side up to the association (ground plane, projection, clusters) and the FCN need no
+    superpixels, so they run in side threads beside SLIC and the features, and so does the graph's layout
+    (edges, mean colours) beside the features (OpenCV, numpy, scipy and torch release the GIL); the problem
+    is the same bit for bit as when the stages run one after another.
+    A stage's seconds are its own work, wherever it ran, so they add up to more than the frame's time.
+    """
     from cqp_env.perception.fcn import superpixel_vote  # torch: imported once the models are loaded
 
     timings = {}
     clock = time.perf_counter()
 
-    def lap(stage):
+    def lap(stage, beside=0.0, waited=0.0):
         nonlocal clock
         now = time.perf_counter()
-        timings[stage] = round(now - clock, 4)
+        timings[stage] = round(now - clock - waited + beside, 4)
         clock = now
 
     image = frame.image
+    pool = _side_threads()
+    laser_job = pool.submit(_timed, laser_scan, frame, image.shape[:2], settings)
+    fcn_job = None if models.fcn is None else pool.submit(_timed, models.fcn.predict, image)
     superpixels, m = slic_superpixels(image, settings.n_segments, settings.compactness)
     size = superpixel_sizes(superpixels, m)
     centroids = superpixel_centroids(superpixels, m)
     lap("slic")
+    layout_job = pool.submit(_timed, graph_layout, image, superpixels, m, centroids, size, settings.neighbours)
     features = superpixel_features(image, superpixels, m, centroids, size)
     lap("features")
+    # joined before pLDA's product: RANSAC's one-thread BLAS limit (laser_scan) holds for the whole process
+    (scan, laser_seconds), laser_wait = _joined(laser_job)
     plda = models.plda.predict_proba(features)
-    fcn = (np.full(m, -1, dtype=np.int64) if models.fcn is None
-           else superpixel_vote(models.fcn.predict(image), superpixels, m, settings.fcn_min_share))
+    fcn_seconds = fcn_wait = 0.0
+    if fcn_job is None:
+        fcn = np.full(m, -1, dtype=np.int64)
+    else:
+        (foreground, fcn_seconds), fcn_wait = _joined(fcn_job)
+        fcn = superpixel_vote(foreground, superpixels, m, settings.fcn_min_share)
     unary = fuse_unaries(plda, fcn)
-    lap("classifiers")
-    edges, dissim, zeta = build_graph(image, superpixels, m, centroids, size, features, settings.neighbours)
-    lap("graph")
-    laser_side = laser_constraints(frame, superpixels, m, settings)
+    lap("classifiers", beside=fcn_seconds, waited=laser_wait + fcn_wait)
+    (layout, layout_seconds), layout_wait = _joined(layout_job)
+    edges, dissim, zeta = build_graph(image, superpixels, m, centroids, size, features, layout=layout)
+    lap("graph", beside=layout_seconds, waited=layout_wait)
+    laser_side = laser_constraints(frame, superpixels, m, settings, scan)
     laser = laser_side.association
-    lap("laser")
+    lap("laser", beside=laser_seconds)
     agree = agree_labels(plda, fcn, laser.laser_hit, laser.on_ground)
     differ = differ_sets(fcn, laser.laser_hit, laser.on_ground)
     gt = (np.full(m, -1, dtype=np.int64) if frame.labels is None
@@ -173,14 +193,43 @@ def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels)
                         size=size, superpixels=superpixels, meta=meta)
 
 
+_THREADS = {}
+
+
+def _side_threads() -> ThreadPoolExecutor:
+    """This process's three threads for the work prepare_frame runs beside the main thread (made anew after a
+    fork, which threads do not survive)."""
+    if _THREADS.get("pid") != os.getpid():
+        _THREADS.update(pid=os.getpid(), pool=ThreadPoolExecutor(3, thread_name_prefix="prepare-frame"))
+    return _THREADS["pool"]
+
+
+def _timed(function, *args):
+    """(function(*args), the seconds it took)."""
+    start = time.perf_counter()
+    return function(*args), time.perf_counter() - start
+
+
+def _joined(job):
+    """(a side thread's result, seconds the main thread waited for it); its errors are raised here."""
+    start = time.perf_counter()
+    return job.result(), time.perf_counter() - start
+
+
 @dataclass(frozen=True)
-class LaserConstraints:
-    """The laser side of one frame: ground plane, projected points, their cluster ids and the superpixel association."""
+class LaserScan:
+    """The laser side of one frame before the superpixels: ground plane, projected points and their cluster ids."""
 
     plane: GroundPlane
     points: np.ndarray  # the scan within max_range (N×4)
     projection: ImageProjection  # which of `points` land on the image, and where
     cluster: np.ndarray  # cluster id per projected point, −1 for ground, noise or small clusters
+
+
+@dataclass(frozen=True)
+class LaserConstraints(LaserScan):
+    """The laser side of one frame: a LaserScan and its association with the superpixels."""
+
     association: LaserAssociation
 
     def meta(self) -> dict:
@@ -190,9 +239,8 @@ class LaserConstraints:
                 "laser_groups": int(self.association.group.max(initial=-1)) + 1}
 
 
-def laser_constraints(frame, superpixels: np.ndarray, m: int, settings: PerceptionSettings) -> LaserConstraints:
-    """Ground plane of the whole scan, Euclidean clusters of the non-ground points seen by the camera,
-    and their association with the superpixels.
+def laser_scan(frame, image_shape, settings: PerceptionSettings) -> LaserScan:
+    """Ground plane of the whole scan, and Euclidean clusters of the non-ground points seen by the camera.
 
     RANSAC's products run in one BLAS thread (cqp_env.perception.threads; the same bits as two here).
     pLDA's product is left at the default: two threads change its last bits.
@@ -206,11 +254,19 @@ def laser_constraints(frame, superpixels: np.ndarray, m: int, settings: Percepti
         if not settings.ground_fallback:
             raise GroundPlaneError(f"frame {frame.drive}#{frame.index}: {error}") from None
         plane = nominal_ground_plane(points, settings.ground_height, settings.ground_distance)
-    projection = project_to_image(frame.calib, points, superpixels.shape, settings.min_depth)
+    projection = project_to_image(frame.calib, points, image_shape, settings.min_depth)
     ground = plane.inliers[projection.index]
     cluster = np.full(len(projection), -1, dtype=np.int64)
     cluster[~ground] = euclidean_clusters(points[projection.index[~ground]], settings.cluster_radius,
                                           settings.cluster_min_points)
-    association = associate_superpixels(superpixels, m, projection.row, projection.col, ground, cluster,
-                                        settings.segment_min_points, settings.segment_min_share)
-    return LaserConstraints(plane, points, projection, cluster, association)
+    return LaserScan(plane, points, projection, cluster)
+
+
+def laser_constraints(frame, superpixels: np.ndarray, m: int, settings: PerceptionSettings,
+                      scan: LaserScan | None = None) -> LaserConstraints:
+    """The frame's LaserScan (or the one given) and its association with the superpixels."""
+    scan = scan or laser_scan(frame, superpixels.shape, settings)
+    ground = scan.plane.inliers[scan.projection.index]
+    association = associate_superpixels(superpixels, m, scan.projection.row, scan.projection.col, ground,
+                                        scan.cluster, settings.segment_min_points, settings.segment_min_share)
+    return LaserConstraints(scan.plane, scan.points, scan.projection, scan.cluster, association)
