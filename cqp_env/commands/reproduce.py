@@ -1,36 +1,49 @@
-"""`cqp-env reproduce`: the thesis's Table 4.2 experiment on the drive scenarios' stand-ins —
-fixed-Θ CQP (`frozen`) against online CQP (`adagrad-reset`) per drive — and its report."""
+"""`cqp-env reproduce [--chapter 3|4] [--quick] --out DIR`: the thesis's experiments, each chapter under DIR/chapterN/
+(cqp_env.reproduce.chapter3, .chapter4), and DIR/index.html over whatever both have written."""
 from __future__ import annotations
 
 from pathlib import Path
 
 from cqp_env.commands import add_kitti_option, parse_overrides
 
-HELP = "run Table 4.2 (frozen vs adagrad-reset on each drive scenario) and write the report"
-SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
-DRIVES = ("drive_0071", "drive_0095", "drive_0038", "drive_0093")
-LEARNERS = ("frozen", "adagrad-reset")
+HELP = ("regenerate the thesis's tables and figures: Chapter 3 (Tables 3.2/3.3, Figures 3.9/3.10/3.12 on "
+        "held-out drive stand-ins) and Chapter 4 (Table 4.2, frozen vs adagrad-reset per drive)")
 
 
 def configure(parser):
+    from cqp_env.reproduce.chapter4 import DRIVES  # noqa: PLC0415
+
+    parser.add_argument("--chapter", choices=("3", "4"), action="append",
+                        help="chapter to regenerate (repeatable; default: both)")
     parser.add_argument("--out", default="results/reproduce", help="results folder (default results/reproduce)")
-    parser.add_argument("--scenarios", nargs="+", help=f"scenario files (default: {', '.join(DRIVES)} in scenarios/)")
-    parser.add_argument("--seeds", nargs="+", type=int, default=[0])
-    parser.add_argument("--backend", choices=("local", "ray"), default="local")
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override an env option")
+    parser.add_argument("--quick", action="store_true",
+                        help="Chapter 3: a small configuration (two worlds per drive, two frames each) for smoke tests")
+    parser.add_argument("--seeds", nargs="+", type=int,
+                        help="run seeds, one world each (default: Chapter 3 0 1 2 3 4, quick 0 1; Chapter 4 0)")
+    parser.add_argument("--cache", help="Chapter 3: folder for prepared frames (default OUT/.cache)")
+    parser.add_argument("--scenarios", nargs="+",
+                        help=f"Chapter 4: scenario files (default: {', '.join(DRIVES)} in scenarios/)")
+    parser.add_argument("--backend", choices=("local", "ray"), default="local", help="Chapter 4: sweep backend")
+    parser.add_argument("--workers", type=int, default=2,
+                        help="worker processes (Chapter 3: worlds evaluated at once; Chapter 4: the sweep's)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="Chapter 4: override an env option")
     add_kitti_option(parser)
 
 
 def run(args) -> int:
-    from cqp_env.report import comparison_table, write_report  # noqa: PLC0415
-    from cqp_env.runner import prepare_scenarios, sweep, sweep_tasks  # noqa: PLC0415
+    from cqp_env.reproduce import chapter3, chapter4, index  # noqa: PLC0415
 
-    scenarios = args.scenarios or [str(SCENARIO_DIR / f"{d}.yaml") for d in DRIVES]
-    tasks = sweep_tasks(scenarios, list(LEARNERS), args.seeds, args.out, parse_overrides(args.set))
-    prepare_scenarios(scenarios, args.out)
-    sweep(tasks, backend=args.backend, workers=args.workers)
-    print(write_report(args.out))
-    print("## Table 4.2 (CQP = frozen Θ, online CQP = adagrad-reset)\n")
-    print(comparison_table(args.out, *LEARNERS))
+    out = Path(args.out)
+    chapters = args.chapter or ["3", "4"]
+    if "3" in chapters:
+        config = chapter3.QUICK if args.quick else chapter3.FULL
+        if args.seeds:
+            config = config.with_run_seeds(args.seeds)
+        print(chapter3.reproduce(out / "chapter3", config, cache_dir=args.cache or out / ".cache",
+                                 workers=args.workers))
+    if "4" in chapters:
+        print(chapter4.reproduce(out / "chapter4", args.scenarios, args.seeds or [0], parse_overrides(args.set),
+                                 backend=args.backend, workers=args.workers))
+    print(f"index: {index.write_index(out)}")
     return 0

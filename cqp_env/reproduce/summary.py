@@ -1,0 +1,62 @@
+"""Table rows from per-world results: a world's frames pooled into one confusion matrix and scored; the five
+drives of one run seed averaged (one replicate of §3.4's validation set); mean and Student-t 95 % interval
+over run seeds, i.e. over worlds."""
+from __future__ import annotations
+
+import numpy as np
+
+from cqp_env.classes import CLASS_NAMES, UNKNOWN
+from cqp_env.metrics import scores, student_interval
+from cqp_env.reproduce.inference import pooled_confusion
+
+MACRO = {"precision": "macro_precision", "recall": "macro_recall", "accuracy": "macro_accuracy", "f1": "macro_f1"}
+TABLE_CLASSES = tuple(name for k, name in enumerate(CLASS_NAMES) if k != UNKNOWN)
+
+
+def world_scores(records) -> dict:
+    """Scores (metrics.scores) of a world's frames pooled."""
+    return scores(pooled_confusion(records))
+
+
+def seed_means(per_world: dict, key: str, run_seeds, drives) -> list:
+    """Per run seed, the mean over drives of `key` in each world's scores (NaN drives, e.g. an absent class, left out)."""
+    means = []
+    for seed in run_seeds:
+        values = np.array([per_world[(drive, seed)][key] for drive in drives], dtype=np.float64)
+        means.append(float(np.nanmean(values)) if np.isfinite(values).any() else float("nan"))
+    return means
+
+
+def interval_entry(values) -> tuple:
+    """(mean, half-width) over the finite values; (None, None) when there are none."""
+    finite = [v for v in values if np.isfinite(v)]
+    return student_interval(finite) if finite else (None, None)
+
+
+def metric_row(per_world: dict, keys: dict, run_seeds, drives) -> dict:
+    """{name: mean, name_interval: half-width, ...} for each `name: scores key`, plus the per-seed values."""
+    row, per_seed = {}, {}
+    for name, key in keys.items():
+        values = seed_means(per_world, key, run_seeds, drives)
+        row[name], row[f"{name}_interval"] = interval_entry(values)
+        per_seed[name] = [v if np.isfinite(v) else None for v in values]
+    row["per_seed"] = per_seed
+    row["per_drive"] = {drive: {name: _finite_mean([per_world[(drive, s)][key] for s in run_seeds])
+                                for name, key in keys.items()} for drive in drives}
+    return row
+
+
+def macro_row(per_world: dict, run_seeds, drives) -> dict:
+    """Table 3.2's row: macro precision, recall, per-class accuracy and F1 with intervals over worlds."""
+    return metric_row(per_world, MACRO, run_seeds, drives)
+
+
+def class_rows(per_world: dict, run_seeds, drives) -> dict:
+    """Table 3.3's rows: per class, precision, recall, accuracy and F1 with intervals over worlds."""
+    return {name: metric_row(per_world, {m: f"{m}[{name}]" for m in MACRO}, run_seeds, drives)
+            for name in TABLE_CLASSES}
+
+
+def _finite_mean(values):
+    finite = [v for v in values if np.isfinite(v)]
+    return float(np.mean(finite)) if finite else None

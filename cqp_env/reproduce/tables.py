@@ -1,0 +1,154 @@
+"""Chapter 3's tables as JSON-ready dicts and Markdown, the thesis's numbers beside ours."""
+from __future__ import annotations
+
+import numpy as np
+
+from cqp_env.metrics import student_interval
+from cqp_env.reproduce.inference import TABLE_METHODS
+from cqp_env.reproduce.summary import MACRO, TABLE_CLASSES
+from cqp_env.reproduce.thesis import METHOD_NAMES, TABLE_3_2, TABLE_3_3, TABLE_3_3_ORDER
+
+COMPARED = (("cqp", "hop"), ("cqp", "qp"), ("cqp", "unary"))
+
+
+def share(value, form: str = ".0%") -> str:
+    """A fraction as a percentage, or '—' when undefined."""
+    return "—" if value is None else format(value, form)
+
+
+def cell(mean, half) -> str:
+    """'0.612 ± 0.030', or '—' for an undefined mean."""
+    return "—" if mean is None else f"{mean:.3f} ± {half:.3f}"
+
+
+def paired_differences(rows: dict) -> dict:
+    """'cqp-hop' etc.: mean and Student-t 95 % interval over run seeds of the per-seed F1 difference."""
+    result = {}
+    for a, b in COMPARED:
+        pairs = [(x, y) for x, y in zip(rows[a]["per_seed"]["f1"], rows[b]["per_seed"]["f1"])
+                 if x is not None and y is not None]
+        mean, half = student_interval([x - y for x, y in pairs]) if pairs else (None, None)
+        result[f"{a}-{b}"] = {"f1_difference": mean, "f1_difference_interval": half}
+    return result
+
+
+def verdict(differences: dict) -> str:
+    """One sentence per comparison: ahead, behind or within the interval."""
+    words = []
+    for key, value in differences.items():
+        a, b = key.split("-")
+        mean, half = value["f1_difference"], value["f1_difference_interval"]
+        if mean is None:
+            continue
+        state = "beats" if mean - half > 0 else "is behind" if mean + half < 0 else "is level with"
+        words.append(f"{a.upper()} {state} {b.upper() if b != 'unary' else 'the unaries'} in F1 "
+                     f"({mean:+.3f} ± {half:.3f})")
+    return "; ".join(words) + "."
+
+
+def agreement(methods: dict) -> str:
+    """The sentence on agreement with the thesis's Table 3.2."""
+    ours = {m: methods[m]["f1"] for m in TABLE_METHODS if methods[m]["f1"] is not None}
+    unary = ours.get("unary")
+    crf = [m for m in TABLE_METHODS if m != "unary" and m in ours]
+    lifts = [ours[m] - unary for m in crf] if unary is not None else []
+    thesis_lifts = [TABLE_3_2[m]["f1"][0] - TABLE_3_2["unary"]["f1"][0] for m in crf]
+    order = " > ".join(sorted(ours, key=ours.get, reverse=True))
+    thesis_order = " > ".join(sorted(TABLE_3_2, key=lambda m: TABLE_3_2[m]["f1"][0], reverse=True))
+    return (f"The unary row agrees with the thesis by construction (the stand-ins were calibrated to its pLDA F1 "
+            f"of 0.593; here {unary:.3f}). The thesis's CRF methods lift F1 over the unaries by "
+            f"{min(thesis_lifts):+.3f} to {max(thesis_lifts):+.3f}; ours by {min(lifts):+.3f} to {max(lifts):+.3f}. "
+            f"F1 order here: {order}; in the thesis: {thesis_order}.")
+
+
+def table_3_2_markdown(table: dict) -> str:
+    """Both protocols as Markdown, ours ± 95 % over worlds, the thesis's value in brackets."""
+    lines = [f"Unaries: {table['unaries']}. Pairwise: contrast-sensitive (Eq. 3.5). Run seeds {table['seeds']}, "
+             f"evaluation worlds {table['world_seeds']} of the stand-ins of drives {', '.join(table['drives'])}; "
+             f"{table['frames_per_world']} frames per world; mean ± Student-t 95 % interval over worlds "
+             "(each world: the mean over drives of the macro scores of its pooled frames). "
+             "Thesis (KITTI, Table 3.2) in brackets.", "",
+             "**methods** — unit Θ for every method (the thesis's protocol)", "",
+             "| method | precision | recall | accuracy | F1 |", "|---|---|---|---|---|"]
+    for method in TABLE_METHODS:
+        row, thesis = table["methods"][method], TABLE_3_2[method]
+        name = METHOD_NAMES[method] + (" — calibration anchor" if method == "unary" else "")
+        lines.append(f"| {name} | " + " | ".join(
+            f"{cell(row[k], row[f'{k}_interval'])} ({thesis[k][0]:.3f})" for k in MACRO) + " |")
+    lines += ["", table["agreement"], "", "Paired over worlds, unit Θ: " + table["verdict"]["methods"], "",
+              "**searched** — each method's best common pairwise weight (unary weight 1) on training worlds "
+              f"{table['searched_on']['world_seeds']} of drives {', '.join(table['searched_on']['drives'])}", "",
+              "| method | pairwise weight | unary : pairwise | precision | recall | accuracy | F1 | F1 at unit Θ |",
+              "|---|---|---|---|---|---|---|---|"]
+    for method in TABLE_METHODS:
+        row, unit = table["searched"][method], table["methods"][method]
+        lines.append(f"| {METHOD_NAMES[method]} | {row['pairwise_weight']:g} | {1 / row['pairwise_weight']:g} | "
+                     + " | ".join(cell(row[k], row[f"{k}_interval"]) for k in MACRO)
+                     + f" | {cell(unit['f1'], unit['f1_interval'])} |")
+    lines += ["", "Paired over worlds, searched weights: " + table["verdict"]["searched"], ""]
+    return "\n".join(lines)
+
+
+def table_3_3(rows: dict, searched_rows: dict) -> dict:
+    """Table 3.3's JSON: per class, HOP and CQP under both protocols, the thesis's beside."""
+    def strip(row):
+        return {k: row[k] for k in row if k != "per_drive"}
+
+    return {"classes": {name: {"methods": {m: strip(rows[m][name]) for m in ("hop", "cqp")},
+                               "searched": {m: strip(searched_rows[m][name]) for m in ("hop", "cqp")},
+                               "thesis": {m: dict(zip(TABLE_3_3_ORDER, TABLE_3_3[name][m])) for m in ("hop", "cqp")}}
+                        for name in TABLE_CLASSES}}
+
+
+def table_3_3_markdown(table: dict, protocol: str = "methods") -> str:
+    """Per class, HOP and CQP side by side, ours ± 95 % over worlds, the thesis's in brackets."""
+    head = " | ".join(f"{k} HOP | {k} CQP" for k in MACRO)
+    lines = [f"| class | {head} |", "|---|" + "---|" * (2 * len(MACRO))]
+    for name, entry in table["classes"].items():
+        cells = []
+        for k in MACRO:
+            for m in ("hop", "cqp"):
+                row = entry[protocol][m]
+                cells.append(f"{cell(row[k], row[f'{k}_interval'])} ({entry['thesis'][m][k]:.3f})")
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def grid_markdown(curves: dict, chosen: dict, worlds) -> str:
+    """The grid search: mean training-world F1 per method and weight, the chosen weight in bold."""
+    weights = sorted({w for points in curves.values() for w in points}, reverse=True)
+    lines = [f"Mean macro F1 over training worlds {worlds} (unary weight 1; the chosen weight in bold).", "",
+             "| method | " + " | ".join(f"w = {w:g}" for w in weights) + " |", "|---|" + "---|" * len(weights)]
+    for method, points in curves.items():
+        lines.append(f"| {method} | " + " | ".join(
+            (f"**{points[w]:.3f}**" if chosen.get(method) == w else f"{points[w]:.3f}") if w in points else "—"
+            for w in weights) + " |")
+    return "\n".join(lines)
+
+
+def energy_markdown(energy: dict) -> str:
+    """The energy-domination measurements as Markdown."""
+    lines = ["**Tiny random problems** (16 superpixels, ≤ 7 reduced nodes; accuracy against the planted truth, "
+             "mean over problems):", "",
+             "| pairwise weight | unary | CQP | α-expansion (hard groups) | exact MAP | CQP more accurate than MAP | "
+             "less accurate | CQP objective / MAP | α-expansion = exact |", "|---|---|---|---|---|---|---|---|---|"]
+    for weight, entry in energy["tiny"].items():
+        s = entry["summary"]
+        a = s["accuracy"]
+        lines.append(f"| {weight} | {a['unary']:.3f} | {a['cqp']:.3f} | {a['map']:.3f} | {a['exact']:.3f} | "
+                     f"{s['cqp_better']:.0%} | {s['cqp_worse']:.0%} | {s['cqp_objective_ratio']:.3f} | "
+                     f"{s['map_is_exact']:.0%} |")
+    lines += ["", "**Evaluation frames** (the frames of Table 3.2; F1 and accuracy ± 95 % over worlds):", "",
+              "| protocol | pairwise weight | CQP F1 | MAP F1 | CQP accuracy | MAP accuracy | frames where MAP objective ≥ CQP's | "
+              "MAP objective gain |", "|---|---|---|---|---|---|---|---|"]
+    for row in energy["frames"]:
+        lines.append(f"| {row['protocol']} | {row['weight']:g} | {cell(*row['cqp_f1'])} | {cell(*row['map_f1'])} | "
+                     f"{cell(*row['cqp_accuracy'])} | {cell(*row['map_accuracy'])} | "
+                     f"{share(row['objective']['map_objective_at_least_cqp'])} | "
+                     f"{share(row['objective']['map_objective_gain'], '+.1%')} |")
+    return "\n".join(lines)
+
+
+def finite_or_none(value):
+    """JSON-safe float: NaN and inf become None."""
+    return float(value) if value is not None and np.isfinite(value) else None
