@@ -1,11 +1,22 @@
-"""Learners on a problem-level abrupt switch: post-switch recovery, accuracy and resets, mean ± std over seeds.
+"""Learners on a problem-level abrupt switch: post-switch recovery, accuracy and resets over seeds.
 
     nice -n 10 .venv/bin/python benchmarks/bench_learners.py [--scenario problems_switch_small] [--seeds 0 1]
+        [--write-docs]
+
+`--write-docs` puts the Markdown table, with the command that made it, into docs/learners.md between the
+`<!-- bench_learners -->` markers, so the docs state what the code gives.
 """
 import argparse
+import re
+import sys
 import time
+from pathlib import Path
 
+from cqp_env.storage import write_text_atomic
 from cqp_env.testing import compare_learners
+
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "learners.md"
+MARKERS = ("<!-- bench_learners -->", "<!-- /bench_learners -->")
 
 LEARNERS = ["frozen", "sgd:lr=0.001", "adagrad", "adagrad-reset", "drift-reset",
             "drift-reset:signal=unary_confidence,detector='page-hinkley:threshold=1,delta=0.02,min_instances=20'",
@@ -18,11 +29,29 @@ def main():
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
     parser.add_argument("--within", type=int, default=20, help="frames after the switch that recovery averages")
     parser.add_argument("--learners", nargs="+", default=LEARNERS)
+    parser.add_argument("--write-docs", action="store_true", help=f"write the table into {DOCS.name}")
     args = parser.parse_args()
     started = time.perf_counter()
     table = compare_learners(args.learners, args.scenario, seeds=tuple(args.seeds), within=args.within)
     print(table)
-    print(f"{len(table.runs)} runs in {time.perf_counter() - started:.0f} s")
+    seconds = time.perf_counter() - started
+    print(f"{len(table.runs)} runs in {seconds:.0f} s")
+    if args.write_docs:
+        write_docs(table, " ".join(["benchmarks/bench_learners.py", *sys.argv[1:]]), seconds)
+
+
+def write_docs(table, command: str, seconds: float):
+    """Replace the text between the markers in docs/learners.md by the table and the command that made it."""
+    text = DOCS.read_text()
+    start, end = (re.escape(m) for m in MARKERS)
+    if not re.search(f"{start}.*{end}", text, flags=re.S):
+        raise SystemExit(f"{DOCS}: markers {MARKERS} not found")
+    block = (f"{MARKERS[0]}\n`nice -n 10 .venv/bin/python {command}` ({len(table.runs)} runs, {seconds:.0f} s) — "
+             f"scenario `{table.scenario}`, switches at frames {table.switch_frames}, recovery over the "
+             f"{table.within} frames after the switch; mean ± 95 % t interval over run seeds:\n\n"
+             f"{table.markdown()}\n{MARKERS[1]}")
+    write_text_atomic(DOCS, re.sub(f"{start}.*{end}", lambda _: block, text, flags=re.S))
+    print(f"written: {DOCS}")
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ import numpy as np
 
 import learners
 from cqp_env.env import SegmentationStream
+from cqp_env.metrics import student_interval
 from cqp_env.runner import run_episode, summarise
 from cqp_env.scenarios import load_scenario
 
@@ -80,6 +81,20 @@ class Comparison:
                              else f"{np.nanmean(v):.1f} ± {np.nanstd(v):.1f}")
             lines.append(f"{name:<{width}}" + "".join(f"{c:>20}" for c in cells)
                          + f"{np.mean(self.values(name, 'resets')):>8.1f}")
+        return "\n".join(lines)
+
+
+    def markdown(self) -> str:
+        """The table in Markdown: mean ± 95 % t interval over seeds of recovery, accuracy and macro F1 (the
+        value alone for one seed), mean loss and resets."""
+        lines = ["| learner | recovery | accuracy | macro F1 | mean loss | resets |", "|---|---|---|---|---|---|"]
+        for name in self.learners:
+            cells = []
+            for metric in ("recovery", "accuracy", "macro_f1"):
+                mean, half = student_interval(self.values(name, metric))
+                cells.append(f"{mean:.3f}" if len(self.values(name, metric)) == 1 else f"{mean:.3f} ± {half:.3f}")
+            cells += [f"{np.nanmean(self.values(name, 'loss')):.1f}", f"{np.mean(self.values(name, 'resets')):.1f}"]
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
         return "\n".join(lines)
 
 

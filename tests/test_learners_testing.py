@@ -80,3 +80,15 @@ def test_errors():
         _learner(lambda: "adagrad")
     with pytest.raises(KeyError, match="unknown learner"):
         _learner("adagrd")
+
+
+def test_markdown_table_gives_the_t_interval_over_seeds_and_a_single_seed_alone():
+    import scipy.stats
+
+    runs = [{"learner": "a", "seed": s, "recovery": r, "accuracy": 0.6, "macro_f1": 0.4, "loss": 3.0, "resets": s}
+            for s, r in enumerate([0.5, 0.7, 0.9])]
+    runs.append({"learner": "b", "seed": 0, "recovery": 0.25, "accuracy": 0.5, "macro_f1": 0.3, "loss": 2.0, "resets": 0})
+    table = Comparison("s", 5, [3], runs).markdown().splitlines()
+    half = scipy.stats.t.ppf(0.975, 2) * np.std([0.5, 0.7, 0.9], ddof=1) / np.sqrt(3)
+    assert table[2] == f"| a | 0.700 ± {half:.3f} | 0.600 ± 0.000 | 0.400 ± 0.000 | 3.0 | 1.0 |"
+    assert table[3] == "| b | 0.250 | 0.500 | 0.300 | 2.0 | 0.0 |"
