@@ -1,0 +1,154 @@
+"""The package's import graph (every import, at module level or inside a function) goes one way, DESIGN's "Layout":
+
+classes, storage, metrics, problem → sources → perception → crf → scenarios → frame_sources, stream, env
+→ oracle, wrappers → runner → report, testing → commands, cli; the crf imports nothing of perception and
+`learners` nothing of cqp_env.
+Run this file (`python tests/test_import_graph.py`) to print the modules layer by layer.
+"""
+import ast
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+
+# DESIGN's order, bottom first; a module belongs to the longest prefix that names it. Modules DESIGN does not
+# name sit where their imports and importers put them: workers (process helpers) at the bottom, loss_file (the
+# named losses, LossWeights from the crf) with the crf, run_key (what a result is keyed by) beside the env,
+# tune_loss (a search over runs) with the runner, reproduce (the thesis's tables and figures) with report.
+LAYERS = (
+    ("cqp_env", "cqp_env.classes", "cqp_env.storage", "cqp_env.metrics", "cqp_env.problem", "cqp_env.workers"),
+    ("cqp_env.sources",),
+    ("cqp_env.perception",),
+    ("cqp_env.crf", "cqp_env.loss_file"),
+    ("cqp_env.scenarios",),
+    ("cqp_env.frame_sources", "cqp_env.stream", "cqp_env.env", "cqp_env.run_key"),
+    ("cqp_env.oracle", "cqp_env.wrappers"),
+    ("cqp_env.runner", "cqp_env.tune_loss"),
+    ("cqp_env.report", "cqp_env.testing", "cqp_env.reproduce"),
+    ("cqp_env.commands", "cqp_env.cli"),
+)
+
+
+def module_name(path: Path) -> str:
+    parts = path.relative_to(REPO).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def modules(package: str) -> dict:
+    """Module name -> source path of every .py file of a top-level package."""
+    return {module_name(path): path for path in sorted((REPO / package).rglob("*.py"))}
+
+
+def imported(path: Path, name: str, known) -> set:
+    """First-party modules a file imports anywhere in it (a `from package import submodule` names the submodule)."""
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    targets = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            targets.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.split(".")[:len(package.split(".")) - node.level + 1]
+                base = ".".join(anchor + ([base] if base else []))
+            for alias in node.names:
+                targets.add(f"{base}.{alias.name}" if f"{base}.{alias.name}" in known else base)
+    return {target for target in targets if target in known or target.split(".")[0] in ("cqp_env", "learners")}
+
+
+def graph(package: str = "cqp_env") -> dict:
+    """Module -> the first-party modules it imports (itself left out)."""
+    known = modules("cqp_env") | modules("learners")
+    return {name: imported(path, name, known) - {name} for name, path in modules(package).items()}
+
+
+def layer(name: str) -> int:
+    """Index in LAYERS of the longest prefix naming `name`."""
+    best, depth = None, -1
+    for index, prefixes in enumerate(LAYERS):
+        for prefix in prefixes:
+            matches = name == prefix or (prefix != "cqp_env" and name.startswith(prefix + "."))
+            if matches and prefix.count(".") > depth:
+                best, depth = index, prefix.count(".")
+    if best is None:
+        raise AssertionError(f"{name}: no layer in DESIGN's order (tests/test_import_graph.py LAYERS); place it")
+    return best
+
+
+def cycles(edges: dict) -> list:
+    """Strongly connected components of more than one module (Tarjan), each sorted."""
+    index, low, stack, on_stack, found, counter = {}, {}, [], set(), [], [0]
+
+    def visit(node):
+        index[node] = low[node] = counter[0]
+        counter[0] += 1
+        stack.append(node)
+        on_stack.add(node)
+        for target in edges.get(node, ()):
+            if target not in index:
+                visit(target)
+                low[node] = min(low[node], low[target])
+            elif target in on_stack:
+                low[node] = min(low[node], index[target])
+        if low[node] == index[node]:
+            component = []
+            while True:
+                member = stack.pop()
+                on_stack.discard(member)
+                component.append(member)
+                if member == node:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for node in sorted(edges):
+        if node not in index:
+            visit(node)
+    return found
+
+
+def test_no_import_cycle():
+    edges = graph()
+    assert cycles(edges) == []
+
+
+def test_every_import_goes_down_designs_layer_order():
+    against = [f"{source} (layer {layer(source)}) imports {target} (layer {layer(target)})"
+               for source, targets in graph().items() for target in sorted(targets)
+               if target.startswith("cqp_env") and layer(target) > layer(source)]
+    assert against == []
+
+
+def test_the_crf_knows_nothing_of_perception():
+    assert {source: targets for source, targets in graph().items()
+            if source.startswith("cqp_env.crf") and any(t.startswith("cqp_env.perception") for t in targets)} == {}
+
+
+def test_learners_import_nothing_of_cqp_env():
+    assert {source: targets for source, targets in graph("learners").items()
+            if any(target.startswith("cqp_env") for target in targets)} == {}
+    assert cycles(graph("learners")) == []
+
+
+def test_the_checks_see_a_planted_back_edge_and_cycle():
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert layer("cqp_env.crf.solve") > layer("cqp_env.perception.pipeline") > layer("cqp_env.problem")
+    edges = graph()
+    assert "cqp_env.crf.cqp" in edges["cqp_env.crf.solve"] and "cqp_env.problem" in edges["cqp_env.perception.pipeline"]
+
+
+def summary() -> str:
+    """The modules layer by layer (bottom first), with how many imports each layer makes."""
+    edges = graph()
+    lines = []
+    for index, prefixes in enumerate(LAYERS):
+        members = sorted(name for name in edges if layer(name) == index)
+        n_edges = sum(len([t for t in edges[name] if t.startswith("cqp_env")]) for name in members)
+        lines.append(f"{index}  {', '.join(prefixes)}: {len(members)} modules, {n_edges} imports within cqp_env")
+    total = sum(len(targets) for targets in edges.values())
+    lines.append(f"{len(edges)} modules, {total} first-party imports, cycles: {cycles(edges) or 'none'}")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.exit(print(summary()))
