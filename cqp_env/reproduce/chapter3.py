@@ -49,8 +49,7 @@ class Chapter3Config:
 
 
 FULL = Chapter3Config()
-QUICK = Chapter3Config(run_seeds=(0, 1), training_seeds=(4,), length=2, every=1, training_every=1,
-                       grid=(1.0, 0.25, 0.0625),
+QUICK = Chapter3Config(run_seeds=(0, 1), training_seeds=(4,), length=1, every=1, training_every=1, grid=(1.0, 0.0625),
                        tiny_problems=6, figure_sizes=(50, 200), figure_repeats=1, general_budget=2.0)
 
 
