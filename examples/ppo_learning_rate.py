@@ -63,18 +63,20 @@ class EpisodeWorlds(gym.Wrapper):
         return self.env.reset(seed=world, options=options)
 
 
-def recovery_of_policy(model, mapping, seed: int) -> float:
-    """Recovery of ADAGRAD whose step the trained agent scales, on the worlds of run seed `seed`."""
+def recovery_of_policy(model, mapping, seed: int) -> tuple[float, list]:
+    """Recovery of ADAGRAD whose step the trained agent scales, on the worlds of run seed `seed`, and the
+    agent's actions (log10 multipliers) step by step."""
     env = LearningRateControl(gym.make(ENV_ID, scenario=mapping), learner="adagrad", reward="accuracy")
     obs, info = env.reset(seed=seed)
-    rows, terminated = [], False
+    rows, actions, terminated = [], [], False
     while not terminated:
         action, _ = model.predict(obs, deterministic=True)
+        actions.append(float(np.clip(action[0], env.action_space.low[0], env.action_space.high[0])))
         obs, _, terminated, _, info = env.step(action)
         if info.get("segmented"):
             rows.append({"frame": info["eval_frame"], "accuracy": info["accuracy"], "learner_resets": 0})
     spec = load_scenario(mapping)
-    return summarise(rows, spec.switch_frames(), spec.recovery_frames)["recovery"]
+    return summarise(rows, spec.switch_frames(), spec.recovery_frames)["recovery"], actions
 
 
 def recovery_of_learner(name: str, mapping, seed: int) -> float:
@@ -111,35 +113,45 @@ def main(argv=None) -> int:
     parser.add_argument("--timesteps", type=int, default=20000, help="PPO training steps (default 20000)")
     parser.add_argument("--worlds", type=int, default=5, help="evaluation worlds (run seeds 0..N-1)")
     parser.add_argument("--training-worlds", type=int, default=20, help="training worlds PPO cycles through")
+    parser.add_argument("--policy", help="score a policy saved by an earlier run (ppo_policy.zip) instead of training")
     parser.add_argument("--out", default="results/ppo_example")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    training = scenario(args.scenario, "training")
-    env = EpisodeWorlds(LearningRateControl(gym.make(ENV_ID, scenario=training), learner="adagrad",
-                                            reward="accuracy"), args.training_worlds)
-    model = PPO("MlpPolicy", env, n_steps=256, batch_size=64, n_epochs=4, gamma=0.98, seed=0, verbose=0)
-    with tqdm(total=args.timesteps, desc="PPO training", unit="step") as bar:
-        model.learn(total_timesteps=args.timesteps, callback=ProgressBar(bar))
-    model.save(out / "ppo_policy")
+    if args.policy:
+        model = PPO.load(args.policy)
+    else:
+        training = scenario(args.scenario, "training")
+        env = EpisodeWorlds(LearningRateControl(gym.make(ENV_ID, scenario=training), learner="adagrad",
+                                                reward="accuracy"), args.training_worlds)
+        model = PPO("MlpPolicy", env, n_steps=256, batch_size=64, n_epochs=4, gamma=0.98, seed=0, verbose=0)
+        with tqdm(total=args.timesteps, desc="PPO training", unit="step") as bar:
+            model.learn(total_timesteps=args.timesteps, callback=ProgressBar(bar))
+        model.save(out / "ppo_policy")
 
     evaluation = scenario(args.scenario, "evaluation")
-    figures = {"ppo-scaled adagrad": [], "adagrad": [], "frozen": []}
+    figures, actions = {"ppo-scaled adagrad": [], "adagrad": [], "frozen": []}, []
     for seed in tqdm(range(args.worlds), desc="evaluation worlds", unit="world"):
-        figures["ppo-scaled adagrad"].append(recovery_of_policy(model, evaluation, seed))
+        recovery, taken = recovery_of_policy(model, evaluation, seed)
+        figures["ppo-scaled adagrad"].append(recovery)
+        actions += taken
         figures["adagrad"].append(recovery_of_learner("adagrad", evaluation, seed))
         figures["frozen"].append(recovery_of_learner("frozen", evaluation, seed))
     summary = {name: dict(zip(("mean", "interval"), student_interval(values)), per_world=values)
                for name, values in figures.items()}
     record = {"command": " ".join([Path(sys.argv[0]).name, *(argv or sys.argv[1:])]), "scenario": args.scenario,
               "training_run_seeds": list(range(args.training_worlds)),
-              "evaluation_run_seeds": list(range(args.worlds)), "timesteps": args.timesteps, "recovery": summary}
+              "evaluation_run_seeds": list(range(args.worlds)), "timesteps": args.timesteps, "recovery": summary,
+              "actions": {"mean": float(np.mean(actions)), "quantiles_5_50_95": np.percentile(actions, [5, 50, 95]).tolist()}}
     write_text_atomic(out / "ppo_learning_rate.json", json.dumps(record, indent=1))
     plot(figures, out / "ppo_learning_rate.png")
     for name, entry in summary.items():
         print(f"{name:<20} recovery {entry['mean']:.3f} ± {entry['interval']:.3f}  per world "
               + " ".join(f"{v:.3f}" for v in entry["per_world"]))
+    low, median, high = record["actions"]["quantiles_5_50_95"]
+    print(f"the agent's log10 step multiplier: mean {record['actions']['mean']:+.2f}, 5/50/95 % {low:+.2f} "
+          f"{median:+.2f} {high:+.2f} (0 = ADAGRAD's own step)")
     print(f"written: {out}/ppo_learning_rate.json, {out}/ppo_learning_rate.png, {out}/ppo_policy.zip")
     return 0
 
