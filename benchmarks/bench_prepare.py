@@ -12,7 +12,9 @@ compactness=20, default threads: scikit-image is a test dependency), alternating
 that both see the same load. `--passes` passes over the frames each give one ratio (whole preparation over
 scikit-image's SLIC, summed over the frames), reported as median and range over the passes; stage times are
 medians over every frame of every pass. The frame rate is measured with warm worker processes, each preparing
-its share of the frames (repeated `--repeat` times). `--untrained` times with randomly initialised models
+its share of the frames (repeated `--repeat` times). Last measured (docs/perception_image.md, "Speed"):
+ratio 1.03 median over 20 passes (0.82–1.16) at load 19–25, against 1.99 (1.30–2.17) for the code before
+the overlap and one-thread changes. `--untrained` times with randomly initialised models
 of the shipped architecture when the shipped model files are absent (the cost does not depend on the weights).
 """
 from __future__ import annotations

@@ -304,7 +304,7 @@ def prepared_world(profile, world, frames, cache_dir):
     from cqp_env.crf import FrameProblem  # noqa: PLC0415
     from cqp_env.perception.cache import prepare_source  # noqa: PLC0415
 
-    paths = prepare_source(f"synthetic:{profile}?frames={frames}&seed={world}", cache_dir, workers=1, progress=False)
+    paths = prepare_source(f"synthetic:{profile}?frames={frames}&seed={world}", cache_dir, workers=1)
     return [FrameProblem.load(path) for path in paths]
 
 

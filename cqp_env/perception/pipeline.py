@@ -138,6 +138,8 @@ def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels)
     (edges, mean colours) beside the features (OpenCV, numpy, scipy and torch release the GIL); the problem
     is the same bit for bit as when the stages run one after another.
     A stage's seconds are its own work, wherever it ran, so they add up to more than the frame's time.
+    RANSAC's one-thread BLAS limit holds for the whole process while it runs, so frames are prepared in
+    parallel by processes (cache.prepare_source), not by threads of one process.
     """
     from cqp_env.perception.fcn import superpixel_vote  # torch: imported once the models are loaded
 
