@@ -30,6 +30,13 @@ ValueError. Θ is kept within ±theta_limit by clipping (`info["theta_clipped"]`
 
 Box entries are at least 1-d (scalars have shape (1,)), as RL libraries and `FlattenObservation` expect.
 
+### Loss
+The self-supervised loss of Eq. 4.6–4.10 (`cqp_env.crf.loss`) with the weights the `loss` option names
+(`cqp_env.loss_file`: `thesis` by default, Table 4.1 with one regulariser per window), `loss_weights`
+overriding single fields. A step carries the regulariser's share `reg_share` says: `window` 1/b of it in
+a window of b steps (b = min(B, w + 1)), `seen` 1/(w + 1), `step` all of it. `env.loss.record()` is what
+results record of it.
+
 ### Rewards
 Minus the loss on the served frame after the update (one extra forward solve per step); with
 `reward="before"`, minus the loss the observation reported (before the update, no extra solve).
@@ -53,7 +60,8 @@ gymnasium's `check_env` requires two runs with the same seed and actions to give
 
 ### Arguments
 `gymnasium.make("cqp_env/SegmentationStream-v0", scenario=PATH_OR_MAPPING, B=..., gradient="autodiff"|"fd",
-iterations=..., pairwise="constant"|"contrast", loss_weights={...}, eval_every=...,
+iterations=..., pairwise="constant"|"contrast", loss="thesis"|"thesis-per-step"|"tuned"|PATH,
+loss_weights={...}, eval_every=...,
 max_delta=..., theta_limit=..., reward="after"|"before", cache_dir=..., record_timing=False)`; unset options come from the scenario's `env:` block.
 A learner that needs the frame itself reads `env.unwrapped.current_problem` (the FrameProblem served,
 with its superpixel map, groups and reference labels), `env.unwrapped.current_frame` (its image and scan,
@@ -70,7 +78,8 @@ import numpy as np
 from gymnasium import spaces
 
 from cqp_env.classes import N_CLASSES, N_THETA, initial_theta
-from cqp_env.crf import LossWeights, loss, loss_and_grad, solve_relaxed
+from cqp_env.crf import loss, loss_and_grad, solve_relaxed
+from cqp_env.loss_file import resolve_loss
 from cqp_env.metrics import frame_metrics
 from cqp_env.scenarios import ENV_CHOICES, EnvOptions, load_scenario
 from cqp_env.stream import ScenarioStream
@@ -89,7 +98,7 @@ class SegmentationStream(gym.Env):
         self.options = _options(self.scenario.env, options)
         self.cache_dir = cache_dir
 
-        self.loss_weights = LossWeights.from_mapping(self.options.loss_weights)  # validated now, not at the first step
+        self.set_loss(self.options.loss, self.options.loss_weights)  # validated now, not at the first step
         o = self.options
         self.action_space = spaces.Box(-o.max_delta, o.max_delta, (N_THETA,), np.float64)
         self.observation_space = spaces.Dict({
@@ -129,6 +138,17 @@ class SegmentationStream(gym.Env):
     def current_problem(self):
         """The FrameProblem of the frame being served (superpixel map, groups, reference labels)."""
         return None if self.current_stream_frame is None else self.current_stream_frame.problem
+
+    def set_loss(self, loss: str = "thesis", loss_weights: dict | None = None):
+        """Use the loss `loss` names (cqp_env.loss_file; a path from the working folder — a scenario's is already
+        absolute) with `loss_weights` field overrides from the next step on; between episodes, it lets a
+        search over loss weights reuse one env and its opened frame sources."""
+        try:
+            self.loss = resolve_loss(loss, loss_weights)
+        except ValueError as error:
+            raise ValueError(f"SegmentationStream: loss={loss!r}: {error}") from None
+        self.loss_weights = self.loss.weights
+        self.options = dataclasses.replace(self.options, loss=loss, loss_weights=dict(loss_weights or {}))
 
     # ------------------------------------------------------------------ gymnasium API
     def reset(self, *, seed=None, options=None):
@@ -207,7 +227,7 @@ class SegmentationStream(gym.Env):
 
         start = time.perf_counter()
         loss, grad = loss_and_grad([frame.problem], self.theta, gradient=self.options.gradient,
-                                   weights=self.loss_weights, pairwise=self.options.pairwise,
+                                   weights=self._step_weights(), pairwise=self.options.pairwise,
                                    iterations=self.options.iterations)
         self._grad_time = time.perf_counter() - start
         grad = np.asarray(grad, dtype=np.float64)
@@ -266,8 +286,12 @@ class SegmentationStream(gym.Env):
         return info
 
     def _loss(self, problem) -> float:
-        return loss([problem], self.theta, weights=self.loss_weights, pairwise=self.options.pairwise,
+        return loss([problem], self.theta, weights=self._step_weights(), pairwise=self.options.pairwise,
                     iterations=self.options.iterations)
+
+    def _step_weights(self):
+        """The loss weights of this step: the regulariser's share of a window of its frames (`reg_share`)."""
+        return self.loss_weights.step_weights(window=len(self.order), seen=self.w + 1)
 
     def _public(self, info):
         """The info dict handed out: without wall-clock timings when record_timing is off."""
@@ -296,6 +320,8 @@ def _options(defaults: EnvOptions, given: dict) -> EnvOptions:
             raise ValueError(f"SegmentationStream: {key} must be an integer ≥ 1, got {value!r}")
         if key in ("max_delta", "theta_limit") and not (np.isfinite(value) and value > 0):
             raise ValueError(f"SegmentationStream: {key} must be a finite number > 0, got {value!r}")
+        if key == "loss" and not (isinstance(value, str) and value):
+            raise ValueError(f"SegmentationStream: loss must be a loss name or the path of a loss file, got {value!r}")
         if key == "loss_weights" and not isinstance(value, dict):
             raise ValueError(f"SegmentationStream: loss_weights must be a dict of LossWeights fields, got {value!r}")
     return dataclasses.replace(defaults, **given)

@@ -101,6 +101,7 @@ def run_one(scenario, learner: str, seed: int, out_dir, env_options=None, cache_
         "stand_ins": [{"segment": s, "kitti": k, "stand_in": t} for s, k, t in env.stream.substitutions],
         "world_seeds": [int(seed) for seed in env.stream.world_seeds],
         "final_theta": env.theta.tolist(),
+        "loss": env.loss.record(),  # which loss ran: name, file, digest and weights (cqp_env.loss_file)
         "key": key["digest"], "key_fields": key["fields"],
     })
     write_csv_atomic(task.frames_path, rows)

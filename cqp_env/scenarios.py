@@ -19,7 +19,7 @@ read with SafeLoader only. Sources are `cqp_env.sources.spec.SourceSpec`s, parse
         frames: 40
         seed: 2
         join: {gradual: 10}               # or `abrupt` (default)
-    env: {B: 5, gradient: autodiff}
+    env: {B: 5, gradient: autodiff, loss: thesis}  # loss: thesis | thesis-per-step | tuned | loss.yaml
     learners: [frozen, adagrad, "adagrad-reset:delta=0.01"]
     seeds: [0, 1]
     metrics: [accuracy, macro_f1, recovery]
@@ -41,6 +41,7 @@ import yaml
 
 import learners
 from cqp_env.crf import LossWeights, random_problem
+from cqp_env.loss_file import NAMES, is_named, resolve_loss
 from cqp_env.metrics import SUMMARY_METRICS
 from cqp_env.sources.spec import KINDS, SourceSpec, SourceSpecError
 
@@ -65,7 +66,8 @@ class EnvOptions:
     gradient: str = "autodiff"
     iterations: int = 25
     pairwise: str = "constant"
-    loss_weights: dict = field(default_factory=dict)
+    loss: str = "thesis"       # thesis | thesis-per-step | tuned | path of a loss file (cqp_env.loss_file)
+    loss_weights: dict = field(default_factory=dict)  # field overrides on top of the named loss
     eval_every: int = 1
     max_delta: float = 1.0
     theta_limit: float = 100.0
@@ -234,6 +236,8 @@ def derived_mapping(path, **changes) -> dict:
             raw["source"] = str(segment.spec)
         if segment.stand_in:
             raw["stand_in"] = str(segment.stand_in)
+    if "loss" in data.get("env", {}):
+        data["env"]["loss"] = scenario.env.loss  # a loss file's path made absolute, like the sources'
     data.update(changes)
     return data
 
@@ -296,7 +300,7 @@ def _build(data, reader: _Reader, base: Path, path) -> Scenario:
     for i, n in enumerate(names):
         if n in names[:i]:
             reader.fail(("segments", i, "name"), "segment names must be unique", n)
-    env = _env_options(data.get("env", {}), ("env",), reader)
+    env = _env_options(data.get("env", {}), ("env",), reader, base)
     learners = tuple(reader.string_list(data["learners"], ("learners",))) if "learners" in data else DEFAULT_LEARNERS
     for i, spec in enumerate(learners):
         _check_learner(spec, ("learners", i), reader)
@@ -454,7 +458,7 @@ def _check_knob_value(knob, path, reader: _Reader):
         reader.fail(path, "knob values must be numbers, strings, booleans or lists of them", knob)
 
 
-def _env_options(value, path, reader: _Reader) -> EnvOptions:
+def _env_options(value, path, reader: _Reader, base: Path) -> EnvOptions:
     allowed = set(EnvOptions.__dataclass_fields__)
     reader.mapping(value, path, allowed)
     options = {}
@@ -468,9 +472,31 @@ def _env_options(value, path, reader: _Reader) -> EnvOptions:
             options[key] = reader.integer(option, where, minimum=1)
         elif key in ("max_delta", "theta_limit"):
             options[key] = reader.number(option, where, positive=True)
+        elif key == "loss":
+            options[key] = _loss(option, where, reader, base)
         else:  # loss_weights
             options[key] = _loss_weights(option, where, reader)
+    if "loss_weights" in options:
+        _check_loss(options.get("loss", EnvOptions.loss), options["loss_weights"], path + ("loss_weights",), reader,
+                    shown=options["loss_weights"])
     return EnvOptions(**options)
+
+
+def _loss(value, path, reader: _Reader, base: Path) -> str:
+    """`loss:` a built-in name, or a loss file (relative to the scenario file) read and validated now."""
+    if not isinstance(value, str) or not value:
+        reader.fail(path, f"must be one of {', '.join(NAMES)} or the path of a loss file", value)
+    resolved = value if is_named(value) else str((base / value).expanduser().resolve())
+    _check_loss(resolved, {}, path, reader, shown=value)
+    return resolved
+
+
+def _check_loss(loss, overrides, path, reader: _Reader, shown):
+    """The named loss with the overrides on top must resolve (a readable, valid loss file; valid fields)."""
+    try:
+        resolve_loss(loss, overrides)
+    except ValueError as error:
+        reader.fail(path, f"invalid loss ({error})", shown)
 
 
 def _loss_weights(value, path, reader: _Reader) -> dict:
@@ -483,10 +509,6 @@ def _loss_weights(value, path, reader: _Reader) -> dict:
         if key not in allowed:
             reader.fail(path + (key,), f"unknown loss weight; allowed: {', '.join(sorted(allowed))}", key)
         _check_knob_value(weight, path + (key,), reader)
-    try:
-        LossWeights(**value)
-    except (TypeError, ValueError) as error:
-        reader.fail(path, f"invalid loss weights ({error})", value)
     return dict(value)
 
 

@@ -8,7 +8,10 @@ fixed-point iterations, so the loss is a smooth function of Θ. Per term:
 - l_laser (4.8):  λ_l Σ_groups Σ ‖μ_k − μ_k'‖² over consecutive members k, k' of a group taken in
   increasing superpixel index. With the laser constraints enforced (CQP) all members share one μ and the
   term is 0; it acts when the loss is taken on the unconstrained QP (constrained=False).
-- the regulariser of Eq. 4.10 is added once per call, whatever the number of problems.
+- the regulariser of Eq. 4.10 is added once per call, whatever the number of problems. How much of it a
+  per-frame step of Algorithm 6 carries is `LossWeights.reg_share` (`step_weights`): `step` the whole
+  regulariser at every step, `window` 1/B of it (a window's B steps add up to one, as Eq. 4.10 has one
+  regulariser for a sum over frames), `seen` 1/N over the N frames seen so far.
 
 Gradients: "autodiff" is the exact reverse-mode gradient of the unrolled solver, a hand-written adjoint
 that stores the forward iterates (about two forward passes; checked against torch autograd in the
@@ -18,7 +21,7 @@ from __future__ import annotations
 
 import threading
 import weakref
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -33,16 +36,19 @@ _ONES = np.ones(N_CLASSES)  # row sums as a matrix product (faster than .sum(axi
 _TARGETS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 _WORKSPACE = threading.local()  # per thread: the tape's buffers, kept from call to call (see _tape)
 _KEEP_BYTES = 64 * 2**20        # tapes up to this size stay allocated (m = 1600, 25 iterations: ~4 MB)
+REG_SHARES = ("step", "window", "seen")
 
 
 @dataclass(frozen=True)
 class LossWeights:
-    """Weights of the loss terms, Table 4.1 by default: α (l_differ), λ (l_agree), λ_l (l_laser), reg (Eq. 4.10)."""
+    """Weights of the loss terms, Table 4.1 by default: α (l_differ), λ (l_agree), λ_l (l_laser), reg (Eq. 4.10),
+    and the share of the regulariser a per-frame step carries (`reg_share`, one per window by default)."""
 
     alpha: tuple = (0.47, 8.00, 0.0, 0.0, 0.20, 0.30, 0.0)
     lam: tuple = (1.50, 0.47, 0.50, 0.75, 0.50, 3.00, 0.0)
     lam_laser: float = 2.00
     reg: float = 1.0
+    reg_share: str = "window"
 
     def __post_init__(self):
         for name in ("alpha", "lam"):
@@ -55,6 +61,16 @@ class LossWeights:
             if not (isinstance(value, (int, float, np.floating, np.integer)) and np.isfinite(value) and value >= 0):
                 raise ValueError(f"LossWeights.{name} must be a finite number ≥ 0, got {value!r}")
             object.__setattr__(self, name, float(value))
+        if self.reg_share not in REG_SHARES:
+            raise ValueError(f"LossWeights.reg_share must be one of {', '.join(REG_SHARES)}, got {self.reg_share!r}")
+
+    def step_weights(self, window: int, seen: int) -> "LossWeights":
+        """The weights of one per-frame step: reg scaled to the step's share of Eq. 4.10's one regulariser,
+        for a window of `window` steps when `seen` frames have been seen (the result's share is `step`)."""
+        if int(window) < 1 or int(seen) < 1:
+            raise ValueError(f"window and seen must be ≥ 1, got window={window!r}, seen={seen!r}")
+        share = {"step": 1.0, "window": 1.0 / int(window), "seen": 1.0 / int(seen)}[self.reg_share]
+        return replace(self, reg=self.reg * share, reg_share="step")
 
     @classmethod
     def from_mapping(cls, mapping) -> "LossWeights":
