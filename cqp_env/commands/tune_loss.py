@@ -1,0 +1,67 @@
+"""`cqp-env tune-loss --scenario TRAINING_SCENARIO... --out loss.yaml`: the loss tuning of §4.4.1 (cqp_env.tune_loss);
+with `--learner NAME --loss LOSS`, the same budget for one learner's own rate under a fixed loss."""
+from __future__ import annotations
+
+from cqp_env.commands import add_kitti_option
+
+HELP = ("search the loss weights and adagrad-reset's lr, delta, v on training worlds (Optuna TPE, resumable), "
+        "score the choice on held-out training worlds and write the loss file")
+
+
+def configure(parser):
+    parser.add_argument("--scenario", action="append", required=True, metavar="TRAINING_SCENARIO",
+                        help="training scenario YAML (repeatable), e.g. scenarios/training/drives_switch.yaml")
+    parser.add_argument("--out", required=True,
+                        help="loss file to write (with --learner: the learner's chosen spec); the search journal "
+                             "is <out>.journal")
+    parser.add_argument("--learner", metavar="NAME",
+                        help="tune this learner's lr (adagrad-reset: lr, delta, v) under --loss instead of the loss")
+    parser.add_argument("--loss", metavar="LOSS", help="with --learner: thesis, thesis-per-step, tuned or a loss file")
+    parser.add_argument("--trials", type=int, default=200, help="finished trials to reach (default 200)")
+    parser.add_argument("--workers", type=int, default=2, help="trials evaluated at once (default 2)")
+    parser.add_argument("--worlds", metavar="RANGE",
+                        help="range of world seeds (training; default: the scenarios' own worlds:)")
+    parser.add_argument("--choose", default="10-17", metavar="K-K",
+                        help="run seeds the search chooses on (default 10-17: training worlds 1100-1179)")
+    parser.add_argument("--score", default="20-27", metavar="K-K",
+                        help="held-out run seeds the choice is scored on (default 20-27: worlds 1200-1279)")
+    parser.add_argument("--timeout", type=float, metavar="SECONDS",
+                        help="start no new trial after this many seconds (a rerun resumes the search)")
+    parser.add_argument("--sampler-seed", type=int, default=0, help="seed of the TPE sampler (default 0)")
+    parser.add_argument("--cache", help="folder for prepared frames (default $CQP_ENV_CACHE or ~/.cache/cqp-env)")
+    add_kitti_option(parser)
+
+
+def run(args) -> int:
+    import shlex  # noqa: PLC0415
+    import sys  # noqa: PLC0415
+
+    from cqp_env.tune_loss import LearnerSearch, tune  # noqa: PLC0415
+
+    if (args.learner is None) != (args.loss is None):
+        raise ValueError("--learner and --loss go together (a learner's own rate under a fixed loss)")
+    search = LearnerSearch(args.learner, args.loss) if args.learner else None
+    command = "cqp-env tune-loss " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if sys.argv[1:2] == ["tune-loss"] else ""
+    record = tune(args.scenario, args.out, args.trials, args.workers, seed_range(args.choose, "--choose"),
+                  seed_range(args.score, "--score"), worlds=args.worlds, cache_dir=args.cache, command=command,
+                  sampler_seed=args.sampler_seed, timeout=args.timeout, search=search)
+    start = "defaults" if search else "thesis"
+    held = record["held_out_score"]
+    print(f"best of {record['trials']['complete']} trials: {record['best_value']:.4f} (trial {record['best_trial']}; "
+          f"the {start} {record[f'{start}_value']:.4f}) on run seeds {args.choose}")
+    print(f"held out (run seeds {args.score}): tuned {held['tuned']:.4f}, {start} {held[start]:.4f}, "
+          f"frozen {held['frozen']:.4f}; learner {record['learner']}")
+    print(f"written {args.out}")
+    return 0
+
+
+def seed_range(text: str, option: str) -> range:
+    """'10-17' -> run seeds 10..17 (a single number is one seed)."""
+    first, _, last = text.partition("-")
+    try:
+        seeds = range(int(first), int(last or first) + 1)
+    except ValueError:
+        raise ValueError(f"{option} must be K-K (a range of run seeds), got {text!r}") from None
+    if not seeds:
+        raise ValueError(f"{option} {text!r} is an empty range")
+    return seeds

@@ -1,0 +1,331 @@
+"""Tuning the self-supervised loss as §4.4.1 did: a budgeted search over the loss weights and the learner's
+η, δ and v on training worlds, the chosen setting scored on training worlds the search never saw.
+
+The thesis chose α and λ by a grid search, fine-tuned them by hand on labelled images of drive_0091 and set
+η from the training set. Here the search is Optuna's TPE sampler over
+
+| parameter | range | |
+|---|---|---|
+| α_p (l_differ), p = six classes | [0, 10] | `unknown` stays 0 |
+| λ_p (l_agree), p = six classes | [0, 5] | `unknown` stays 0 |
+| reg (Eq. 4.10) | [1e-3, 10], log | |
+| reg_share | step, window, seen | how a per-frame step carries the regulariser |
+| lr (η) of adagrad-reset | [3e-3, 0.5], log | |
+| delta (δ) of adagrad-reset | [1e-4, 0.05], log | the reset threshold |
+| v of adagrad-reset | 2 … 30 | steps below δ before a reset |
+
+λ_l is not searched: l_laser is 0 under the CQP. The first trial is Table 4.1 with `reg_share: window` and
+the thesis's η = 0.037 (δ = 0.002, v = 10), so the search starts from the thesis and records its score.
+
+The objective of a setting is the mean prequential accuracy (cqp_env.env: each frame segmented with the Θ
+learned before it) over every frame adagrad-reset reaches, over the training scenarios × the choosing run
+seeds (run seed k gives segment i the world 1000 + 10·k + i). The best trial is then scored on the held-out
+run seeds, beside the thesis's setting and the frozen Θ = 1 on the same worlds.
+
+Trials run in parallel on a local process pool (one thread each); the study lives in an Optuna journal
+file beside the output (`<out>.journal`), so an interrupted search resumes where it stopped.
+"""
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import os
+import time
+import warnings
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+from tqdm import tqdm
+
+from cqp_env.classes import CLASS_NAMES, N_CLASSES
+from cqp_env.crf.loss import REG_SHARES, LossWeights
+from cqp_env.loss_file import BUILT_IN, resolve_loss, weights_mapping, write_loss_file
+from cqp_env.scenarios import load_scenario
+from cqp_env.storage import write_text_atomic
+
+SEARCHED_CLASSES = CLASS_NAMES[:-1]  # `unknown` keeps weight 0
+RANGES = {"alpha": (0.0, 10.0), "lam": (0.0, 5.0), "reg": (1e-3, 10.0), "lr": (3e-3, 0.5),
+          "delta": (1e-4, 0.05), "v": (2, 30)}
+LEARNER = "adagrad-reset"
+THESIS_LEARNER = {"lr": 0.037, "delta": 0.002, "v": 10}  # Algorithm 6's η, the reset rule as shipped before
+CHOOSE_SEEDS = tuple(range(10, 18))  # worlds 1100–1179 of the training range
+SCORE_SEEDS = tuple(range(20, 28))   # worlds 1200–1279, held out from the search
+STUDY = "tune-loss"
+_ENVS = {}  # (scenario file, name, worlds, cache folder) -> SegmentationStream, per process
+
+
+@dataclass(frozen=True)
+class Setting:
+    """What one trial runs: the loss weights and the learner spec."""
+
+    weights: LossWeights
+    learner: str
+
+
+class LossSearch:
+    """The loss tuning: α, λ, reg, reg_share and adagrad-reset's lr, delta, v, from Table 4.1 and the thesis's η."""
+
+    start = "thesis"  # what the first trial is, and the name of its held-out score
+    attributes: dict = {}  # what, beyond scenarios and worlds, tells this search's journal from another's
+
+    def first(self) -> dict:
+        """Table 4.1 with one regulariser per window and the thesis's η, as search parameters."""
+        thesis = BUILT_IN["thesis"]
+        params = {f"alpha_{name}": thesis.alpha[p] for p, name in enumerate(SEARCHED_CLASSES)}
+        params.update({f"lam_{name}": thesis.lam[p] for p, name in enumerate(SEARCHED_CLASSES)})
+        params.update(reg=thesis.reg, reg_share=thesis.reg_share, **THESIS_LEARNER)
+        return params
+
+    def suggest(self, trial) -> dict:
+        """Draw one setting's parameters from the search space (module docstring)."""
+        for term in ("alpha", "lam"):
+            for name in SEARCHED_CLASSES:
+                trial.suggest_float(f"{term}_{name}", *RANGES[term])
+        trial.suggest_float("reg", *RANGES["reg"], log=True)
+        trial.suggest_categorical("reg_share", REG_SHARES)
+        _suggest_reset_rule(trial, RANGES["lr"])
+        return trial.params
+
+    def setting(self, params: dict) -> Setting:
+        """The loss weights (λ_l as in Table 4.1) and the adagrad-reset spec of a trial's parameters."""
+        def per_class(term):
+            tail = (0.0,) * (N_CLASSES - len(SEARCHED_CLASSES))
+            return tuple(float(params[f"{term}_{name}"]) for name in SEARCHED_CLASSES) + tail
+
+        weights = dataclasses.replace(BUILT_IN["thesis"], alpha=per_class("alpha"), lam=per_class("lam"),
+                                      reg=float(params["reg"]), reg_share=params["reg_share"])
+        return Setting(weights, _learner_spec(LEARNER, params))
+
+
+class LearnerSearch:
+    """A learner's own rate (and adagrad-reset's δ and v) under a fixed loss, from the learner's defaults:
+    DESIGN's fair comparisons give every learner the same budget under each loss. The rate is searched over
+    [default/30, default·30] on a log scale."""
+
+    start = "defaults"
+
+    def __init__(self, learner: str, loss: str):
+        import learners  # noqa: PLC0415
+
+        if learner not in learners.available():
+            raise ValueError(f"--learner {learner!r}: unknown learner; available: {', '.join(learners.available())}")
+        self.defaults = learners.make(learner).hyper
+        if "lr" not in self.defaults:
+            raise ValueError(f"--learner {learner!r} has no rate `lr` to tune (its hyperparameters: "
+                             f"{', '.join(self.defaults) or 'none'})")
+        self.learner, self.loss = learner, resolve_loss(loss)
+        self.attributes = {"learner": learner, "loss": self.loss.name, "loss_digest": self.loss.digest}
+
+    def first(self) -> dict:
+        return {k: self.defaults[k] for k in ("lr", "delta", "v") if k in self.defaults}
+
+    def suggest(self, trial) -> dict:
+        rate = (self.defaults["lr"] / 30, self.defaults["lr"] * 30)
+        if self.learner == LEARNER:
+            _suggest_reset_rule(trial, rate)
+        else:
+            trial.suggest_float("lr", *rate, log=True)
+        return trial.params
+
+    def setting(self, params: dict) -> Setting:
+        return Setting(self.loss.weights, _learner_spec(self.learner, params))
+
+
+def _suggest_reset_rule(trial, rate):
+    """adagrad-reset's lr in `rate` (log), δ and v in RANGES."""
+    trial.suggest_float("lr", *rate, log=True)
+    trial.suggest_float("delta", *RANGES["delta"], log=True)
+    trial.suggest_int("v", *RANGES["v"])
+
+
+def _learner_spec(name: str, params: dict) -> str:
+    """NAME:lr=…[,delta=…,v=…] from a trial's parameters."""
+    spec = f"{name}:lr={params['lr']:.6g}"
+    if "delta" in params:
+        spec += f",delta={params['delta']:.6g},v={int(params['v'])}"
+    return spec
+
+
+def episode_accuracies(scenario, setting: Setting, seed: int, cache_dir=None) -> list:
+    """Prequential accuracy of every frame the learner reaches on one scenario and run seed."""
+    import learners  # noqa: PLC0415
+    from cqp_env.env import SegmentationStream  # noqa: PLC0415
+    from cqp_env.runner import run_episode  # noqa: PLC0415
+
+    key = (str(scenario.path), scenario.name, scenario.worlds, None if cache_dir is None else str(cache_dir))
+    env = _ENVS.get(key)
+    if env is None:  # one env per scenario and process: its frame sources are opened once
+        env = _ENVS[key] = SegmentationStream(scenario, cache_dir=cache_dir, reward="before")  # reward unused
+    env.set_loss("thesis", weights_mapping(setting.weights))
+    rows, _ = run_episode(env, learners.make_from_spec(setting.learner), seed)
+    return [row["accuracy"] for row in rows if "accuracy" in row]
+
+
+def score(scenarios, setting: Setting, seeds, cache_dir=None) -> float:
+    """Mean prequential accuracy over all frames reached, over scenarios × run seeds (the objective)."""
+    accuracies = [a for scenario in scenarios for seed in seeds
+                  for a in episode_accuracies(scenario, setting, seed, cache_dir)]
+    if not accuracies:
+        raise ValueError("no frame with ground truth was segmented: the objective needs accuracies")
+    return float(np.mean(accuracies))
+
+
+def training_scenarios(paths, worlds=None) -> list:
+    """The training scenarios, on training worlds (the file's `worlds:` or `worlds`); any other range is refused."""
+    scenarios = []
+    for path in paths:
+        scenario = load_scenario(path)
+        chosen = worlds or scenario.worlds
+        if chosen != "training":
+            raise ValueError(f"{path}: tune-loss takes its worlds from the training range (worlds: training in "
+                             f"the file, or --worlds training), got worlds {chosen!r}")
+        scenarios.append(dataclasses.replace(scenario, worlds=chosen))
+    return scenarios
+
+
+def tune(paths, out, trials: int, workers: int = 2, choose=CHOOSE_SEEDS, held_out=SCORE_SEEDS, worlds=None,
+         cache_dir=None, command: str = "", sampler_seed: int = 0, timeout: float | None = None,
+         progress: bool = True, search=None) -> dict:
+    """Run (or resume) `search` (default LossSearch) to `trials` finished trials (or until `timeout` seconds
+    have passed, when no new trial starts), score the best on the held-out seeds and write `out` — the loss
+    file, or for a LearnerSearch the learner's chosen spec — with the search record; returns the record."""
+    import optuna  # noqa: PLC0415
+
+    if int(trials) < 1 or int(workers) < 1:
+        raise ValueError(f"trials and workers must be ≥ 1, got trials={trials!r}, workers={workers!r}")
+    choose, held_out = tuple(int(s) for s in choose), tuple(int(s) for s in held_out)
+    if not choose or not held_out or set(choose) & set(held_out):
+        raise ValueError(f"choosing seeds {list(choose)} and held-out seeds {list(held_out)} must be non-empty "
+                         f"and disjoint")
+    scenarios = training_scenarios(paths, worlds)
+    for scenario in scenarios:  # a bad run seed is an error now, not in a worker
+        for seed in (*choose, *held_out):
+            scenario.world_seeds(seed)
+    search = search or LossSearch()
+    study = _study(Path(out), scenarios, choose, sampler_seed, search)
+    with ProcessPoolExecutor(max_workers=int(workers), initializer=_one_thread) as pool:
+        _search(study, pool, search, scenarios, choose, int(trials), int(workers), cache_dir, timeout, progress)
+        tuned = search.setting(study.best_trial.params)
+        settings = {"tuned": tuned, search.start: search.setting(search.first()),
+                    "frozen": Setting(tuned.weights, "frozen")}
+        futures = {name: pool.submit(score, scenarios, s, held_out, cache_dir) for name, s in settings.items()}
+        scores = {name: f.result() for name, f in futures.items()}
+    record = _record(study, search, scenarios, choose, held_out, scores, tuned, command, sampler_seed)
+    if isinstance(search, LearnerSearch):
+        write_text_atomic(Path(out), yaml.safe_dump({"learner": tuned.learner, "loss": search.loss.record(),
+                                                     "provenance": record}, sort_keys=False, allow_unicode=True,
+                                                    default_flow_style=None, width=110))
+    else:
+        write_loss_file(out, tuned.weights, record)
+    return record
+
+
+def _study(out: Path, scenarios, choose, sampler_seed: int, search):
+    """The study in `<out>.journal`, created or resumed; a journal of another search is an error."""
+    import optuna  # noqa: PLC0415
+    from optuna.storages import JournalStorage  # noqa: PLC0415
+    from optuna.storages.journal import JournalFileBackend  # noqa: PLC0415
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
+    journal = out.with_name(out.name + ".journal")
+    journal.parent.mkdir(parents=True, exist_ok=True)
+    storage = JournalStorage(JournalFileBackend(str(journal)))
+    sampler = optuna.samplers.TPESampler(seed=sampler_seed, multivariate=True, constant_liar=True)
+    study = optuna.create_study(study_name=STUDY, storage=storage, sampler=sampler, direction="maximize",
+                                load_if_exists=True)
+    attributes = {"scenarios": [s.name for s in scenarios], "worlds": [s.worlds for s in scenarios],
+              "choose": list(choose), **search.attributes}
+    if "search" not in study.user_attrs:
+        study.set_user_attr("search", attributes)
+        study.enqueue_trial(search.first())
+    elif study.user_attrs["search"] != attributes:
+        raise ValueError(f"{journal}: holds a search over {study.user_attrs['search']}, not {attributes}; "
+                         f"give another --out or remove the journal")
+    for trial in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
+        study.tell(trial.number, state=optuna.trial.TrialState.FAIL)  # left running by an interrupted search
+    return study
+
+
+def _search(study, pool, search, scenarios, choose, trials, workers, cache_dir, timeout, progress):
+    """Ask, evaluate on the pool (up to `workers` trials at once) and tell, until `trials` trials are complete
+    or `timeout` seconds have passed (trials already started are finished)."""
+    from optuna.trial import TrialState  # noqa: PLC0415
+
+    deadline = time.monotonic() + timeout if timeout is not None else float("inf")
+    done = len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
+    pending = {}
+    with tqdm(total=trials, initial=min(done, trials), desc="tune-loss", unit="trial", disable=not progress) as bar:
+        while done + len(pending) < trials or pending:
+            while len(pending) < workers and done + len(pending) < trials and time.monotonic() < deadline:
+                trial = study.ask()
+                setting = search.setting(search.suggest(trial))
+                pending[pool.submit(score, scenarios, setting, choose, cache_dir)] = trial
+            if not pending:
+                break
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for future in finished:
+                trial = pending.pop(future)
+                try:
+                    value = future.result()
+                except FloatingPointError as error:  # a setting that drives the loss to overflow fails, the search goes on
+                    tqdm.write(f"trial {trial.number} failed: {error}")
+                    study.tell(trial, state=TrialState.FAIL)
+                    continue
+                study.tell(trial, value)
+                done += 1
+                bar.update()
+                bar.set_postfix(best=f"{study.best_value:.4f}")
+
+
+def _record(study, search, scenarios, choose, held_out, scores, tuned: Setting, command, sampler_seed) -> dict:
+    """The loss file's provenance: how the weights were found and how they scored."""
+    import optuna  # noqa: PLC0415
+    from optuna.trial import TrialState  # noqa: PLC0415
+
+    def world_seeds(seeds):
+        return {s.name: [list(s.world_seeds(k)) for k in seeds] for s in scenarios}
+
+    trials = study.get_trials(deepcopy=False)
+    start = next((t for t in trials if t.number == 0 and t.state == TrialState.COMPLETE), None)
+    searched = (f"α and λ of six classes, reg, reg_share and {LEARNER}'s lr, delta, v; λ_l as in Table 4.1 "
+                f"(inert under the CQP)") if isinstance(search, LossSearch) else (
+                f"{search.learner}'s {', '.join(search.first())} under the loss {search.loss.name}")
+    learner = LEARNER if isinstance(search, LossSearch) else search.learner
+    return {
+        "method": f"cqp-env tune-loss: Optuna {optuna.__version__} TPE (multivariate, constant liar, seed "
+                  f"{sampler_seed}) over {searched}",
+        "objective": f"mean prequential accuracy over all frames {learner} reaches, over scenarios × run seeds",
+        "command": command,
+        "written": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "scenarios": [os.path.relpath(s.path) if s.path else s.name for s in scenarios],
+        "choose": {"run_seeds": list(choose), "world_seeds": world_seeds(choose)},
+        "held_out": {"run_seeds": list(held_out), "world_seeds": world_seeds(held_out)},
+        "trials": {"complete": sum(t.state == TrialState.COMPLETE for t in trials),
+                   "failed": sum(t.state == TrialState.FAIL for t in trials)},
+        "best_trial": study.best_trial.number,
+        "best_value": float(study.best_value),
+        f"{search.start}_value": float(start.value) if start else None,
+        "held_out_score": {name: float(value) for name, value in scores.items()},
+        "learner": tuned.learner,
+        "space": {name: _space(distribution) for name, distribution in study.best_trial.distributions.items()},
+    }
+
+
+def _space(distribution) -> list:
+    """A parameter's range [low, high] (with "log" when searched on a log scale), or its choices."""
+    if hasattr(distribution, "choices"):
+        return list(distribution.choices)
+    return [distribution.low, distribution.high] + (["log"] if distribution.log else [])
+
+
+def _one_thread():
+    """Pool worker set-up: one thread for torch and BLAS (the pool is the parallelism)."""
+    import torch  # noqa: PLC0415
+    from threadpoolctl import threadpool_limits  # noqa: PLC0415
+
+    torch.set_num_threads(1)
+    threadpool_limits(limits=1)  # stays in force: the limiter is never restored in this process
