@@ -1,5 +1,6 @@
 """`cqp-env demo`: the thesis's drive_0093 -> drive_0071 switch (Figures 4.8/4.9) on its simulated stand-ins,
-at a size that finishes in minutes from a fresh clone (frames are prepared first), then the report table.
+at a size that finishes in minutes from a fresh clone (frames are prepared first), the hindsight oracle of its
+segments with a small budget (headroom and regret), then the report table and one sentence on who won.
 
 The solver comparison of §3.4 that this command used to run is `cqp-env compare`.
 """
@@ -17,6 +18,8 @@ def configure(parser):
     parser.add_argument("--workers", type=int, default=2, help="processes for preparing frames and running learners")
     parser.add_argument("--problems", action="store_true",
                         help="run the problem-level version of the switch (no perception, seconds)")
+    parser.add_argument("--no-oracle", dest="oracle", action="store_false",
+                        help="skip the hindsight oracle (the closing sentence then says the headroom is unknown)")
 
 
 def run(args) -> int:
@@ -39,12 +42,48 @@ def run(args) -> int:
     print(f"demo: {source.name} with {args.frames} frames per segment -> {scenario}")
     if not problems:
         prepare_scenarios([scenario], out)
-    sweep(sweep_tasks([scenario], None, None, out), workers=args.workers)
+    tasks = sweep_tasks([scenario], None, None, out)
+    sweep(tasks, workers=args.workers)
+    oracle = _oracle(scenario, out) if args.oracle else None
     print(write_report(out))
     folder = out / mapping["name"]
     print(f"results: {folder}/ (a CSV per frame and a JSON summary per learner); "
           f"report: {folder / 'report.md'} with accuracy.png, theta_*.png and recovery.png")
+    print(closing_sentence(tasks, oracle))
     return 0
+
+
+DEMO_ORACLE = {"steps": 100, "restarts": 1}  # a third of the default budget: about a minute on the demo's frames
+
+
+def _oracle(scenario, out) -> dict:
+    """The demo's oracle file (run seed 0), fitted with DEMO_ORACLE's budget unless it exists."""
+    import json  # noqa: PLC0415
+
+    from cqp_env.commands.oracle import oracle_path  # noqa: PLC0415
+    from cqp_env.oracle import OracleBudget, scenario_oracles  # noqa: PLC0415
+    from cqp_env.runner import write_text_atomic  # noqa: PLC0415
+    from cqp_env.scenarios import load_scenario  # noqa: PLC0415
+
+    spec = load_scenario(scenario)
+    path = oracle_path(out, spec.name, 0)
+    if not path.exists():
+        result = scenario_oracles(spec, 0, cache_dir=Path(out) / ".cache", budget=OracleBudget(**DEMO_ORACLE))
+        write_text_atomic(path, json.dumps(result, indent=1, allow_nan=True))
+    return json.loads(path.read_text())
+
+
+def closing_sentence(tasks, oracle) -> str:
+    """One sentence on the demo's table: the learner with the best recovery, its margin, the oracle's headroom."""
+    import json  # noqa: PLC0415
+
+    from cqp_env.reproduce.leaderboard import headroom, winner_sentence  # noqa: PLC0415
+
+    recovery = {}
+    for task in tasks:
+        recovery.setdefault(task.learner, []).append(json.loads(task.summary_path.read_text())["recovery"])
+    means = {learner: sum(values) / len(values) for learner, values in recovery.items()}
+    return winner_sentence(means, None if oracle is None else headroom([oracle])[0], "In this demo")
 
 
 def _perception_ready() -> bool:

@@ -2,32 +2,32 @@
 (cqp_env.reproduce.chapter3, .chapter4), and DIR/index.html over whatever both have written."""
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
-from cqp_env.commands import add_kitti_option, parse_overrides
+from cqp_env.commands import add_kitti_option
 
 HELP = ("regenerate the thesis's tables and figures: Chapter 3 (Tables 3.2/3.3, Figures 3.9/3.10/3.12 on "
-        "held-out drive stand-ins) and Chapter 4 (Table 4.2, frozen vs adagrad-reset per drive)")
+        "held-out drive stand-ins) and Chapter 4 (Tables 4.2/4.3, Figures 4.2/4.6/4.8/4.9/4.10 on evaluation worlds, "
+        "under each loss) with the leaderboard of every learner")
 
 
 def configure(parser):
-    from cqp_env.reproduce.chapter4 import DRIVES  # noqa: PLC0415
-
     parser.add_argument("--chapter", choices=("3", "4"), action="append",
                         help="chapter to regenerate (repeatable; default: both)")
     parser.add_argument("--out", default="results/reproduce", help="results folder (default results/reproduce)")
     parser.add_argument("--quick", action="store_true",
-                        help="Chapter 3: a small configuration (two worlds per drive, two frames each) for smoke tests")
+                        help="a small configuration (Chapter 3: two worlds per drive, one frame each, two weights; Chapter 4: two worlds, "
+                             "4 frames per segment, B ∈ {1, 10}, three leaderboard scenarios)")
     parser.add_argument("--seeds", nargs="+", type=int,
-                        help="run seeds, one world each (default: Chapter 3 0 1 2 3 4, quick 0 1; Chapter 4 0)")
+                        help="run seeds, one world each (default: 0 1 2 3 4, quick 0 1)")
     parser.add_argument("--cache", help="Chapter 3: folder for prepared frames (default OUT/.cache)")
-    parser.add_argument("--scenarios", nargs="+",
-                        help=f"Chapter 4: scenario files (default: {', '.join(DRIVES)} in scenarios/)")
+    parser.add_argument("--losses", nargs="+", metavar="LOSS",
+                        help="Chapter 4: losses to run each item under (default: thesis tuned; tuned is left out, "
+                             "with a note, while its loss file does not exist)")
     parser.add_argument("--backend", choices=("local", "ray"), default="local", help="Chapter 4: sweep backend")
     parser.add_argument("--workers", type=int, default=2,
                         help="worker processes (Chapter 3: worlds evaluated at once; Chapter 4: the sweep's)")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                        help="Chapter 4: override an env option")
     add_kitti_option(parser)
 
 
@@ -43,7 +43,11 @@ def run(args) -> int:
         print(chapter3.reproduce(out / "chapter3", config, cache_dir=args.cache or out / ".cache",
                                  workers=args.workers))
     if "4" in chapters:
-        print(chapter4.reproduce(out / "chapter4", args.scenarios, args.seeds or [0], parse_overrides(args.set),
-                                 backend=args.backend, workers=args.workers))
+        config = chapter4.QUICK if args.quick else chapter4.FULL
+        if args.seeds:
+            config = config.with_run_seeds(args.seeds)
+        if args.losses:
+            config = dataclasses.replace(config, losses=tuple(args.losses))
+        print(chapter4.reproduce(out / "chapter4", config, backend=args.backend, workers=args.workers))
     print(f"index: {index.write_index(out)}")
     return 0

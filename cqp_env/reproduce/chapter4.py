@@ -1,23 +1,250 @@
-"""Chapter 4's Table 4.2 experiment on the drive scenarios' stand-ins: fixed-Θ CQP (`frozen`) against online CQP
-(`adagrad-reset`) per drive, run with the runner and written to DIR/chapter4/ with the report."""
+"""Chapter 4 regenerated on evaluation worlds (§4.4): Table 4.2 (four drives, fixed against online CQP), Table 4.3
+(drive_0093 per class), Figures 4.2 (per-frame accuracy with and without reference labels), 4.6 (relative
+accuracy), 4.8 (Θ across the drive_0093 → drive_0071 switch), 4.9 (online, partial online and fixed after the
+switch) and 4.10 (sensitivity to B), each under every loss named with the hindsight oracle beside, the
+thesis's numbers beside ours; and the leaderboard of every learner on the switch scenarios.
+
+Fixed CQP is the learner `frozen`, online CQP `adagrad-reset` (Algorithm 6), partial online CQP
+`partial:inner=adagrad-reset`. Run seed k is evaluation world 3000 + 10·k + i of segment i. Everything runs as
+one resumable sweep under DIR/chapter4/.runs/ (the runner keys and keeps finished runs), then the oracles.
+"""
 from __future__ import annotations
 
+import dataclasses
+import json
+from dataclasses import dataclass, field
 from pathlib import Path
+
+from cqp_env.oracle import OracleBudget
+from cqp_env.reproduce import chapter4_items as items
+from cqp_env.reproduce.chapter4_runs import Runs, cut_scenario, env_options, read_oracles, read_runs
+from cqp_env.reproduce.chapter3 import json_safe
+from cqp_env.reproduce.thesis_chapter4 import FIGURES
+from cqp_env.scenarios import WORLD_RANGES, load_scenario
+from cqp_env.storage import write_text_atomic
 
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 DRIVES = ("drive_0071", "drive_0095", "drive_0038", "drive_0093")
-LEARNERS = ("frozen", "adagrad-reset")
+LEARNERS = {"fixed": "frozen", "online": "adagrad-reset", "partial": "partial:inner=adagrad-reset"}
+LEADERBOARD = ("drive_0093_to_0071.yaml", "dusk_ladder_025.yaml", "dusk_ladder_050.yaml", "dusk_ladder_075.yaml",
+               "dusk_ladder_100.yaml", "gradual_drift.yaml")
 
 
-def reproduce(out, scenarios=None, seeds=(0,), overrides=None, backend: str = "local", workers: int = 2) -> str:
-    """Run Table 4.2 into `out` and return the report's Markdown with the table."""
-    from cqp_env.report import comparison_table, write_report  # noqa: PLC0415
-    from cqp_env.runner import prepare_scenarios, sweep, sweep_tasks  # noqa: PLC0415
+@dataclass(frozen=True)
+class Chapter4Config:
+    """What Chapter 4 is computed on: worlds, losses, scenarios and their lengths, B values, the oracle's budget."""
 
-    out = str(out)
-    scenarios = scenarios or [str(SCENARIO_DIR / f"{d}.yaml") for d in DRIVES]
-    tasks = sweep_tasks(scenarios, list(LEARNERS), list(seeds), out, overrides or {})
-    prepare_scenarios(scenarios, out)
-    sweep(tasks, backend=backend, workers=workers)
-    report = write_report(out)
-    return f"{report}\n## Table 4.2 (CQP = frozen Θ, online CQP = adagrad-reset)\n\n{comparison_table(out, *LEARNERS)}"
+    run_seeds: tuple = (0, 1, 2, 3, 4)
+    losses: tuple = ("thesis", "tuned")
+    drives: tuple = tuple((d.split("_")[1], f"{d}.yaml") for d in DRIVES)  # Table 4.2: (drive id, scenario)
+    class_drive: str = "0093"            # Table 4.3 and Figure 4.2
+    drive_frames: int | None = None      # frames per drive (None: the scenario's 300)
+    switch: str = "drive_0093_to_0071.yaml"
+    switch_frames: int | None = None     # frames per segment of every switch scenario (None: their own)
+    recovery_frames: int = 50            # Figure 4.9's window after the switch
+    b_drive: str = "0038"                # Figure 4.10
+    b_values: tuple = (1, 5, 10, 20)
+    leaderboard: tuple = LEADERBOARD
+    leaderboard_learners: tuple | None = None  # None: every learner in learners.available()
+    final_frames: int = 10               # the leaderboard's final accuracy: mean over the stream's last frames
+    oracle_budget: OracleBudget = field(default_factory=OracleBudget)
+
+    def with_run_seeds(self, seeds) -> "Chapter4Config":
+        """The same configuration on other evaluation worlds."""
+        return dataclasses.replace(self, run_seeds=tuple(int(s) for s in seeds))
+
+
+FULL = Chapter4Config()
+QUICK = Chapter4Config(run_seeds=(0, 1), drive_frames=4, switch_frames=4, recovery_frames=4, b_values=(1, 10),
+                       leaderboard=("drive_0093_to_0071.yaml", "dusk_ladder_100.yaml", "gradual_drift.yaml"),
+                       final_frames=2, oracle_budget=OracleBudget(fit_frames=4, batch=2, steps=30, checkpoints=3,
+                                                                  restarts=0))
+
+
+def available_losses(losses) -> tuple:
+    """The configured losses that exist now (`tuned` needs its loss file), and a note on any left out."""
+    from cqp_env.loss_file import TUNED_PATH  # noqa: PLC0415
+
+    kept = tuple(loss for loss in losses if loss != "tuned" or TUNED_PATH.exists())
+    if not kept:
+        raise ValueError(f"chapter 4: none of the losses {list(losses)} exists")
+    left = [loss for loss in losses if loss not in kept]
+    return kept, (f"The loss {', '.join(left)} is not reported: its loss file ({TUNED_PATH}) does not exist yet "
+                  "(`cqp-env tune-loss` writes it)." if left else "")
+
+
+def _path(name) -> str:
+    path = Path(name)
+    return str(path if path.is_absolute() else SCENARIO_DIR / path)
+
+
+@dataclass
+class Plan:
+    """The cut scenarios and every group of runs the items read."""
+
+    drives: dict            # drive id -> cut scenario
+    board: dict             # scenario name -> cut scenario (the switch scenario among them)
+    switch: str
+    runs: dict              # key -> Runs
+
+    def tasks(self, out) -> list:
+        """Every run once (groups share runs, e.g. the switch in Figure 4.9 and the leaderboard)."""
+        tasks = {}
+        for runs in self.runs.values():
+            for task in runs.tasks(out):
+                tasks.setdefault(task.stem, task)
+        return list(tasks.values())
+
+
+def plan(config: Chapter4Config, losses, out) -> Plan:
+    """Cut every scenario under `out`/.scenarios/ and name the runs of every item."""
+    import learners  # noqa: PLC0415
+
+    folder = Path(out) / ".scenarios"
+    seeds = tuple(config.run_seeds)
+    drives = {d: cut_scenario(_path(p), folder, config.drive_frames) for d, p in config.drives}
+    board = {}
+    for name in dict.fromkeys((config.switch, *config.leaderboard)):
+        path = cut_scenario(_path(name), folder, config.switch_frames, config.recovery_frames)
+        board[load_scenario(path).name] = path
+    switch = board[load_scenario(_path(config.switch)).name]
+    runs = {}
+    for loss in losses:
+        for d, path in drives.items():
+            for role in ("fixed", "online"):
+                runs[("drive", d, role, loss)] = Runs(path, LEARNERS[role], env_options(loss), seeds)
+        for role in LEARNERS:
+            runs[("switch", role, loss)] = Runs(switch, LEARNERS[role], env_options(loss), seeds)
+        b_path = drives[config.b_drive]
+        own_b = load_scenario(b_path).env.B
+        for b in config.b_values:
+            extra = {} if int(b) == own_b else {"B": int(b)}
+            runs[("B", int(b), loss)] = Runs(b_path, LEARNERS["online"], env_options(loss, **extra), seeds)
+        for name, path in board.items():
+            for learner in config.leaderboard_learners or learners.available():
+                runs[("board", name, learner, loss)] = Runs(path, learner, env_options(loss), seeds)
+    return Plan(drives, board, switch, runs)
+
+
+def run_all(plan_: Plan, config: Chapter4Config, out, backend: str = "local", workers: int = 2, progress=True):
+    """Prepare every world's frames once, sweep every run (resumable), then fit the missing oracles."""
+    from cqp_env.reproduce.chapter4_runs import fit_oracles, prepare_worlds  # noqa: PLC0415
+    from cqp_env.runner import sweep  # noqa: PLC0415
+
+    tasks = plan_.tasks(out)
+    prepare_worlds(sorted({t.scenario for t in tasks}), config.run_seeds, out)
+    sweep(tasks, backend=backend, workers=workers, progress=progress)
+    fit_oracles([*plan_.drives.values(), *plan_.board.values()], config.run_seeds, out, config.oracle_budget,
+                workers=workers, progress=progress)
+
+
+def _write(folder: Path, name: str, payload: dict, markdown: str):
+    write_text_atomic(folder / f"{name}.json", json.dumps(json_safe(payload), indent=1, allow_nan=False))
+    write_text_atomic(folder / f"{name}.md", markdown + "\n")
+
+
+def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", workers: int = 2, progress=True,
+              board_out=None) -> str:
+    """Run and write everything of Chapter 4 under `out` and the leaderboard beside it (`board_out`, default the
+    folder above `out`); return the Markdown of every item."""
+    from cqp_env.reproduce import chapter4_figures as figures  # noqa: PLC0415
+    from cqp_env.reproduce import chapter4_tables as tables  # noqa: PLC0415
+    from cqp_env.reproduce.leaderboard import leaderboard, leaderboard_markdown  # noqa: PLC0415
+
+    out = Path(out)
+    runs_dir = out / ".runs"
+    losses, note = available_losses(config.losses)
+    plan_ = plan(config, losses, runs_dir)
+    run_all(plan_, config, runs_dir, backend, workers, progress)
+    seeds = list(config.run_seeds)
+
+    def get(key):
+        return read_runs(plan_.runs[key], runs_dir)
+
+    def oracles(path):
+        return read_oracles(path, seeds, runs_dir)
+
+    base = WORLD_RANGES["evaluation"]
+    provenance = {"seeds": seeds, "loss_names": list(losses), "note": note,
+                  "learners": LEARNERS, "config": json_safe(dataclasses.asdict(config)),
+                  "interval": "Student-t 95 % over run seeds (one evaluation world each); differences paired by world"}
+
+    def about(scenario, extra="", thesis=True):
+        spec = load_scenario(scenario)
+        worlds = {s.name: [base + 10 * k + i for k in seeds] for i, s in enumerate(spec.segments)}
+        frames = {s.name: s.frames for s in spec.segments}
+        return (f"Scenario {spec.name} ({frames} frames), evaluation worlds {worlds} (run seeds {seeds}), B = "
+                f"{spec.env.B}{extra}; mean ± Student-t 95 % over worlds"
+                + ("; thesis (KITTI) in brackets." if thesis else "."))
+
+    drive_runs = {d: {loss: {r: get(("drive", d, r, loss)) for r in ("fixed", "online")} for loss in losses}
+                  for d in plan_.drives}
+    drive_oracles = {d: oracles(p) for d, p in plan_.drives.items()}
+    sections = []
+
+    table = items.table_4_2(drive_runs, drive_oracles, losses)
+    text = tables.table_4_2_markdown(table, "\n".join(f"- {about(p)}" for p in plan_.drives.values()))
+    _write(out, "table_4_2", {**table, **provenance}, "## Table 4.2\n\n" + text)
+    sections.append("## Table 4.2\n\n" + text)
+
+    c = config.class_drive
+    if c in drive_runs:
+        table = items.table_4_3(drive_runs[c])
+        text = tables.table_4_3_markdown(table, about(plan_.drives[c]) + " The oracle file holds no per-class scores.")
+        _write(out, "table_4_3", {**table, **provenance, "drive": c}, "## Table 4.3\n\n" + text)
+        sections.append("## Table 4.3\n\n" + text)
+
+        data = items.figure_4_2(drive_runs[c], drive_oracles[c])
+        figures.figure_4_2(data, out / "figure_4_2.png", f"drive_{c}: per-frame accuracy, mean over worlds {seeds}")
+        sections.append(_figure(out, "figure_4_2", "Figure 4.2", data, provenance, about(plan_.drives[c])))
+
+    data = items.figure_4_6(drive_runs, losses)
+    figures.figure_4_6(data, out / "figure_4_6.png", f"online − fixed accuracy per frame, mean over worlds {seeds}")
+    sections.append(_figure(out, "figure_4_6", "Figure 4.6", data, provenance,
+                            "\n".join(f"- {about(p)}" for p in plan_.drives.values())))
+
+    switch_spec = load_scenario(plan_.switch)
+    switch, window = switch_spec.switch_frames()[0], switch_spec.recovery_frames
+    switch_runs = {loss: {r: get(("switch", r, loss)) for r in LEARNERS} for loss in losses}
+    data = items.figure_4_8({loss: by["online"] for loss, by in switch_runs.items()}, switch, window)
+    figures.figure_4_8(data, out / "figure_4_8.png", f"{switch_spec.name}: online CQP's Θ, mean over worlds {seeds}")
+    sections.append(_figure(out, "figure_4_8", "Figure 4.8", data, provenance, about(plan_.switch)))
+
+    data = items.figure_4_9(switch_runs, oracles(plan_.switch), switch, window)
+    figures.figure_4_9(data, out / "figure_4_9.png", f"{switch_spec.name}: the {window} frames after the switch, "
+                       f"mean over worlds {seeds}")
+    sections.append(_figure(out, "figure_4_9", "Figure 4.9", data, provenance, about(plan_.switch),
+                            tables.figure_4_9_markdown(data)))
+
+    b = config.b_drive
+    data = items.figure_4_10({loss: {v: get(("B", int(v), loss)) for v in config.b_values} for loss in losses},
+                             {loss: drive_runs[b][loss]["fixed"] for loss in losses}, drive_oracles[b])
+    figures.figure_4_10(data, out / "figure_4_10.png", f"drive_{b}: online CQP against B, worlds {seeds}")
+    sections.append(_figure(out, "figure_4_10", "Figure 4.10", data, provenance,
+                            about(plan_.drives[b], f" (the figure varies B over {list(config.b_values)})"),
+                            tables.figure_4_10_markdown(data)))
+    markdown = "\n\n".join(sections)
+    write_text_atomic(out / "README.md", "# Chapter 4 regenerated\n\n" + (note + "\n\n" if note else "") + markdown + "\n")
+
+    import learners  # noqa: PLC0415
+
+    names = config.leaderboard_learners or learners.available()
+    board = leaderboard({n: {loss: {learner: get(("board", n, learner, loss)) for learner in names} for loss in losses}
+                         for n in plan_.board}, {n: oracles(p) for n, p in plan_.board.items()}, config.final_frames)
+    board_out = Path(board_out) if board_out is not None else out.parent
+    text = leaderboard_markdown(board, "\n".join(f"- {about(p, thesis=False)}" for p in plan_.board.values())
+        + f"\n\nFinal accuracy: mean over the last {config.final_frames} frames; "
+        "regret: Σ over frames of (oracle − learner accuracy). Learners run with their default hyperparameters. "
+        + note)
+    _write(board_out, "leaderboard", {"scenarios": board, **provenance}, "# Leaderboard\n\n" + text)
+    return markdown + "\n\n## Leaderboard\n\n" + text
+
+
+def _figure(out: Path, name: str, title: str, data: dict, provenance: dict, about: str, table: str = "") -> str:
+    """Write a figure's data and Markdown (what ran, the thesis's statement, ours, the image, a table); return it."""
+    from cqp_env.reproduce.chapter4_tables import figure_summary_markdown  # noqa: PLC0415
+
+    text = figure_summary_markdown(title, about, FIGURES[name], data["agreement"], f"{name}.png")
+    text += "\n\n" + table if table else ""
+    _write(out, name, {**data, **provenance}, text)
+    return text

@@ -1,0 +1,129 @@
+"""Chapter 4's runs: the shipped scenarios cut to a configuration's length on evaluation worlds, the runs of a
+learner under a loss (and env options) as runner tasks, the hindsight oracle beside them, and both read back.
+
+Every run and oracle file lies under DIR/chapter4/.runs/ in the runner's layout, keyed by the runner, so an
+interrupted `reproduce` redoes only what is missing or stale.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from cqp_env.runner import RunTask, read_csv
+from cqp_env.scenarios import derived_mapping, load_scenario
+from cqp_env.storage import write_text_atomic
+
+WORLDS = "evaluation"
+
+
+def cut_scenario(path, folder, frames=None, recovery_frames=None) -> str:
+    """`path` on evaluation worlds, each segment cut to `frames` (None: its own), a gradual join to at most half
+    of it, recovery over at most `recovery_frames`; written to `folder`/<name>.yaml, whose path is returned."""
+    mapping = derived_mapping(path, worlds=WORLDS)
+    for segment in mapping["segments"]:
+        if frames is not None:
+            segment["frames"] = min(int(segment["frames"]), int(frames))
+        join = segment.get("join")
+        if isinstance(join, dict) and "gradual" in join:
+            join["gradual"] = max(1, min(int(join["gradual"]), int(segment["frames"]) // 2))
+    shortest = min(int(s["frames"]) for s in mapping["segments"])
+    recovery = int(mapping.get("recovery_frames", 50)) if recovery_frames is None else int(recovery_frames)
+    mapping["recovery_frames"] = max(1, min(recovery, shortest))
+    return str(write_text_atomic(Path(folder) / f"{mapping['name']}.yaml", yaml.safe_dump(mapping, sort_keys=False)))
+
+
+@dataclass(frozen=True)
+class Runs:
+    """One learner under one loss (and env options) on one cut scenario, one run per run seed."""
+
+    scenario: str          # the cut scenario file
+    learner: str
+    options: tuple         # (key, value) env overrides, the loss among them
+    seeds: tuple
+
+    def tasks(self, out) -> list:
+        """The runner tasks (the env gives run seed k its evaluation worlds, the scenario says `worlds:`)."""
+        name = load_scenario(self.scenario).name
+        return [RunTask(self.scenario, self.learner, int(s), str(out), self.options, name) for s in self.seeds]
+
+
+def env_options(loss: str, **extra) -> tuple:
+    """The env overrides of a run under `loss` (plus e.g. B), as a RunTask holds them."""
+    return tuple(sorted({"loss": loss, **extra}.items()))
+
+
+def read_runs(runs: Runs, out) -> list:
+    """[(summary, per-frame columns)] of every run seed, in seed order; a missing run is a FileNotFoundError."""
+    result = []
+    for task in runs.tasks(out):
+        if not task.summary_path.exists():
+            raise FileNotFoundError(f"{task.summary_path}: run not finished")
+        result.append((json.loads(task.summary_path.read_text()), read_csv(task.frames_path)))
+    return result
+
+
+def oracle_file(out, scenario: str, seed: int) -> Path:
+    """Where the oracle of a cut scenario and run seed lies: beside its runs, named as `cqp-env oracle` names it
+    (OUT/<scenario>/oracle__<options>__seed<k>.json, a run's name with `oracle` for the learner)."""
+    return RunTask(scenario, "oracle", int(seed), str(out), (("loss", ORACLE_LOSS),)).summary_path
+
+
+def prepare_worlds(scenarios, seeds, out):
+    """Prepare the frames of every cut scenario's worlds of every run seed once, before workers start."""
+    from cqp_env.stream import ScenarioStream  # noqa: PLC0415
+
+    for path in scenarios:
+        for seed in seeds:
+            ScenarioStream(load_scenario(path), cache_dir=Path(out) / ".cache", run_seed=int(seed)).prepare()
+
+
+ORACLE_LOSS = "thesis"  # the oracle is fitted from ground truth: its Θ and accuracy do not depend on the loss
+
+
+def _fit_oracle(job) -> str:
+    """Worker: the oracle file of one cut scenario and run seed (one thread for torch and BLAS)."""
+    import torch  # noqa: PLC0415
+    from threadpoolctl import threadpool_limits  # noqa: PLC0415
+
+    from cqp_env.oracle import scenario_oracles  # noqa: PLC0415
+
+    scenario, seed, out, budget = job
+    torch.set_num_threads(1)
+    with threadpool_limits(limits=1):
+        result = scenario_oracles(load_scenario(scenario), seed, {"loss": ORACLE_LOSS}, cache_dir=Path(out) / ".cache", budget=budget,
+                                  progress=False)
+    return str(write_text_atomic(oracle_file(out, scenario, seed), json.dumps(result, indent=1, allow_nan=True)))
+
+
+def fit_oracles(scenarios, seeds, out, budget, workers: int = 2, progress: bool = True):
+    """The oracle of every cut scenario and run seed that has none yet, on `workers` processes."""
+    import multiprocessing  # noqa: PLC0415
+    from concurrent.futures import ProcessPoolExecutor  # noqa: PLC0415
+
+    from tqdm.auto import tqdm  # noqa: PLC0415
+
+    jobs = [(s, int(k), str(out), budget) for s in scenarios for k in seeds if not oracle_file(out, s, k).exists()]
+    with tqdm(total=len(jobs), desc="oracles", unit="fit", disable=not progress) as bar:
+        if workers == 1:
+            for job in jobs:
+                _fit_oracle(job)
+                bar.update()
+            return
+        context = multiprocessing.get_context("forkserver")
+        with ProcessPoolExecutor(int(workers), mp_context=context) as pool:
+            for _ in pool.map(_fit_oracle, jobs):
+                bar.update()
+
+
+def read_oracles(scenario: str, seeds, out) -> list:
+    """The oracle files of a cut scenario, one per run seed, in seed order."""
+    return [json.loads(oracle_file(out, scenario, s).read_text()) for s in seeds]
+
+
+def oracle_frame_accuracy(oracle: dict, which: str = "oracle") -> np.ndarray:
+    """Per-frame accuracy of the oracle's Θ (or `frozen`, `loss_oracle`) over the whole stream."""
+    return np.concatenate([np.asarray(s["frame_accuracy"][which], dtype=np.float64) for s in oracle["segments"]])

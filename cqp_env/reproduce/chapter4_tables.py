@@ -1,0 +1,79 @@
+"""Chapter 4's items as Markdown: ours ± the 95 % interval over worlds, the thesis's value in brackets, the
+oracle row, and each item's sentence on agreement."""
+from __future__ import annotations
+
+from cqp_env.reproduce.summary import MACRO
+from cqp_env.reproduce.tables import cell
+
+
+def _gain(entry) -> str:
+    return "—" if entry["difference"] is None else f"{entry['difference']:+.3f} ± {entry['interval']:.3f}"
+
+
+def table_4_2_markdown(table: dict, about: str) -> str:
+    """Per drive and loss: fixed / online / online − fixed for each metric, the thesis's in brackets."""
+    lines = [about, "", "| drive | loss | row | " + " | ".join(MACRO) + " | pixel accuracy |",
+             "|---|---|---|" + "---|" * (len(MACRO) + 1)]
+    for drive, entry in table["drives"].items():
+        thesis = entry["thesis"]
+        for loss, rows in entry["losses"].items():
+            for name, label in (("fixed", "fixed Θ (CQP)"), ("online", "online CQP")):
+                r = rows[name]
+                cells = [f"{cell(r[k], r[f'{k}_interval'])}" + (f" ({thesis[k][name]:.3f})" if thesis else "")
+                         for k in MACRO]
+                lines.append(f"| {drive} | {loss} | {label} | " + " | ".join(cells)
+                             + f" | {cell(r['pixel_accuracy'], r['pixel_accuracy_interval'])} |")
+            cells = [_gain(rows["gain"][k]) + (f" ({thesis[k]['gain']:+.3f})" if thesis else "") for k in MACRO]
+            lines.append(f"| {drive} | {loss} | online − fixed (paired) | " + " | ".join(cells)
+                         + f" | {_gain(rows['gain']['pixel_accuracy'])} |")
+        o = entry["oracle"]
+        lines.append(f"| {drive} | — | oracle Θ (hindsight) | — | — | — | {cell(o['oracle_macro_f1'], o['oracle_macro_f1_interval'])} "
+                     f"| {cell(o['oracle_accuracy'], o['oracle_accuracy_interval'])} |")
+    return "\n".join(lines + ["", table["agreement"]])
+
+
+def table_4_3_markdown(table: dict, about: str) -> str:
+    """Per class of drive_0093 and loss: fixed / online for each metric, the thesis's in brackets."""
+    lines = [about, "", "| class | loss | " + " | ".join(f"{k} fixed | {k} online" for k in MACRO) + " |",
+             "|---|---|" + "---|" * (2 * len(MACRO))]
+    for name, entry in table["classes"].items():
+        for loss, rows in entry["losses"].items():
+            cells = []
+            for k in MACRO:
+                for which in ("fixed", "online"):
+                    r = rows[which]
+                    cells.append(f"{cell(r[k], r[f'{k}_interval'])} ({entry['thesis'][k][which]:.3f})")
+            lines.append(f"| {name} | {loss} | " + " | ".join(cells) + " |")
+    return "\n".join(lines + ["", table["agreement"]])
+
+
+def figure_summary_markdown(title: str, about: str, thesis: str, agreement: str, figure: str) -> str:
+    """A figure's section: what was run, the thesis's statement, ours, and the image."""
+    return f"## {title}\n\n{about}\n\nThesis: {thesis}\n\n{agreement}\n\n![{title}]({figure})"
+
+
+def figure_4_9_markdown(data: dict) -> str:
+    """Recovery (mean accuracy over the frames after the switch) of each learner and loss, and the oracle's."""
+    lines = ["| loss | fixed Θ | partial online | online | online − fixed | online − partial |", "|---|---|---|---|---|---|"]
+    for loss, entry in data["losses"].items():
+        r, d = entry["recovery"], entry["differences"]
+        lines.append(f"| {loss} | " + " | ".join(cell(r[n]["recovery"], r[n]["recovery_interval"])
+                                                 for n in ("fixed", "partial", "online"))
+                     + f" | {_gain(d['online-fixed'])} | {_gain(d['online-partial'])} |")
+    mean, half = data["oracle"]["recovery"]
+    lines.append(f"| oracle Θ (hindsight) | {cell(mean, half)} | | | | |")
+    return "\n".join(lines)
+
+
+def figure_4_10_markdown(data: dict) -> str:
+    """Accuracy and macro F1 per B and loss, fixed Θ and the oracle beside."""
+    bs = list(next(iter(data["losses"].values()))["B"])
+    lines = ["| loss | metric | " + " | ".join(f"B = {b}" for b in bs) + " | fixed Θ | oracle Θ |",
+             "|---|---|" + "---|" * (len(bs) + 2)]
+    for loss, entry in data["losses"].items():
+        for key in ("accuracy", "macro_f1"):
+            lines.append(f"| {loss} | {key} | " + " | ".join(cell(entry["B"][b][key], entry["B"][b][f"{key}_interval"])
+                                                             for b in bs)
+                         + f" | {cell(entry['fixed'][key], entry['fixed'][f'{key}_interval'])} | "
+                         + cell(data["oracle"][f"oracle_{key}"], data["oracle"][f"oracle_{key}_interval"]) + " |")
+    return "\n".join(lines)

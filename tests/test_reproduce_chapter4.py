@@ -1,0 +1,144 @@
+"""`cqp-env reproduce --chapter 4` on a tiny problem-level configuration: every file of DESIGN's layout, the JSON
+schema, and the intervals, relative accuracy and regret recomputed independently from the runs' own files."""
+import csv
+import json
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from cqp_env.oracle import OracleBudget
+from cqp_env.reproduce import chapter4
+from cqp_env.reproduce.index import write_index
+from cqp_env.reproduce.leaderboard import winner_sentence
+
+DRIVE = """name: tiny_drive
+segments:
+  - {name: only, problems: {m: 60}, frames: 3, seed: 1}
+env: {B: 2}
+learners: [frozen]
+seeds: [0]
+"""
+SWITCH = """name: tiny_switch
+segments:
+  - {name: before, problems: {m: 60}, frames: 3, seed: 1}
+  - {name: after, problems: {m: 60, bias: [0, 0, 0, 1.5, 0, 0, 0]}, frames: 3, seed: 2}
+env: {B: 2}
+learners: [frozen]
+seeds: [0]
+recovery_frames: 3
+"""
+LOSSES = ("thesis", "thesis-per-step")
+BOARD = ("frozen", "adagrad-reset", "sgd")
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory):
+    root = tmp_path_factory.mktemp("chapter4")
+    (root / "drive.yaml").write_text(DRIVE)
+    (root / "switch.yaml").write_text(SWITCH)
+    config = chapter4.Chapter4Config(
+        run_seeds=(0, 1), losses=LOSSES, drives=(("0093", str(root / "drive.yaml")), ("0038", str(root / "drive.yaml"))),
+        switch=str(root / "switch.yaml"), recovery_frames=3, b_values=(1, 2), leaderboard=(str(root / "switch.yaml"),),
+        leaderboard_learners=BOARD, final_frames=2,
+        oracle_budget=OracleBudget(fit_frames=3, batch=2, steps=3, checkpoints=1, restarts=0))
+    out = root / "out"
+    markdown = chapter4.reproduce(out / "chapter4", config, workers=1, progress=False)
+    write_index(out)
+    return out, markdown
+
+
+def _runs(out, scenario, learner, loss):
+    folder = out / "chapter4" / ".runs" / scenario
+    summaries, frames = [], []
+    for seed in (0, 1):
+        stem = folder / f"{learner}__loss={loss}__seed{seed}"
+        summaries.append(json.loads(stem.with_suffix(".json").read_text()))
+        with open(stem.with_suffix(".csv"), newline="") as handle:
+            frames.append(list(csv.DictReader(handle)))
+    return summaries, frames
+
+
+def _t95(values):
+    values = np.asarray(values, dtype=float)
+    low, high = stats.t.interval(0.95, len(values) - 1, loc=values.mean(), scale=stats.sem(values))
+    return values.mean(), (high - low) / 2
+
+
+def test_layout_and_schema(reproduced):
+    out, markdown = reproduced
+    names = ["table_4_2", "table_4_3", "figure_4_2", "figure_4_6", "figure_4_8", "figure_4_9", "figure_4_10"]
+    for name in names:
+        for suffix in (".json", ".md"):
+            assert (out / "chapter4" / f"{name}{suffix}").stat().st_size > 0
+        if name.startswith("figure"):
+            assert (out / "chapter4" / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
+    table = json.loads((out / "chapter4" / "table_4_2.json").read_text())
+    assert table["seeds"] == [0, 1] and table["loss_names"] == list(LOSSES)
+    entry = table["drives"]["0093"]
+    for loss in LOSSES:
+        for role in ("fixed", "online"):
+            assert {"precision", "recall", "accuracy", "f1", "f1_interval"} <= set(entry["losses"][loss][role])
+    assert entry["thesis"]["f1"] == {"fixed": 0.8458, "online": 0.8692, "gain": pytest.approx(0.0234)}
+    assert {"oracle_accuracy", "oracle_macro_f1", "headroom"} <= set(entry["oracle"])
+    assert "agreement" in table and table["agreement"].startswith("The thesis's online CQP gained +2.3 to +5.3")
+    per_class = json.loads((out / "chapter4" / "table_4_3.json").read_text())
+    assert set(per_class["classes"]) == {"pedestrian_cyclist", "ground", "vegetation", "building", "sky", "vehicle"}
+    b = json.loads((out / "chapter4" / "figure_4_10.json").read_text())
+    assert set(b["losses"]["thesis"]["B"]) == {"1", "2"}
+    board = json.loads((out / "leaderboard.json").read_text())
+    assert set(board["scenarios"]["tiny_switch"]["losses"]["thesis"]) == set(BOARD)
+    index = (out / "index.html").read_text()
+    assert "chapter4/table_4_2.md" in index and "chapter4/figure_4_9.png" in index and "leaderboard.md" in index
+    assert ".runs" not in index
+    assert "## Figure 4.10" in markdown and "## Leaderboard" in markdown
+
+
+def test_intervals_match_an_independent_t_interval(reproduced):
+    out, _ = reproduced
+    table = json.loads((out / "chapter4" / "table_4_2.json").read_text())
+    for loss in LOSSES:
+        fixed, _ = _runs(out, "tiny_drive", "frozen", loss)
+        online, _ = _runs(out, "tiny_drive", "adagrad-reset", loss)
+        row = table["drives"]["0093"]["losses"][loss]
+        mean, half = _t95([s["macro_f1"] for s in fixed])
+        assert row["fixed"]["f1"] == pytest.approx(mean) and row["fixed"]["f1_interval"] == pytest.approx(half)
+        differences = [b["macro_precision"] - a["macro_precision"] for a, b in zip(fixed, online)]
+        if np.ptp(differences) > 0:
+            mean, half = _t95(differences)
+            assert row["gain"]["precision"]["interval"] == pytest.approx(half)
+        assert row["gain"]["precision"]["difference"] == pytest.approx(np.mean(differences))
+
+
+def test_relative_accuracy_and_regret_recomputed(reproduced):
+    out, _ = reproduced
+    figure = json.loads((out / "chapter4" / "figure_4_6.json").read_text())
+    board = json.loads((out / "leaderboard.json").read_text())
+    for loss in LOSSES:
+        _, fixed = _runs(out, "tiny_drive", "frozen", loss)
+        _, online = _runs(out, "tiny_drive", "adagrad-reset", loss)
+        gains = np.array([[float(b["accuracy"]) - float(a["accuracy"]) for a, b in zip(f, o)]
+                          for f, o in zip(fixed, online)])
+        series = figure["drives"]["0093"][loss]
+        assert series["mean"] == pytest.approx(gains.mean(axis=0).tolist())
+        assert series["mean_gain"] == pytest.approx(gains.mean())
+        assert series["positive_share"] == pytest.approx(float(np.mean(gains > 0)))
+        _, runs = _runs(out, "tiny_switch", "sgd", loss)
+        regrets = []
+        for seed, frames in enumerate(runs):
+            oracle = json.loads((out / "chapter4" / ".runs" / "tiny_switch" / f"oracle__loss=thesis__seed{seed}.json")
+                                .read_text())
+            per_frame = [a for s in oracle["segments"] for a in s["frame_accuracy"]["oracle"]]
+            regrets.append(sum(per_frame[int(r["frame"])] - float(r["accuracy"]) for r in frames))
+        assert board["scenarios"]["tiny_switch"]["losses"][loss]["sgd"]["regret"] == pytest.approx(np.mean(regrets))
+
+
+def test_winner_sentence_names_the_winner_margin_and_headroom():
+    sentence = winner_sentence({"frozen": 0.80, "adagrad": 0.83, "sgd": 0.70}, 0.06)
+    assert sentence.startswith("adagrad recovered best (0.830")
+    assert "3.0 points ahead of frozen" in sentence and "6.0 points above the frozen Θ" in sentence
+    assert "took 50% of that headroom" in sentence
+    assert "headroom is unknown" in winner_sentence({"frozen": 0.8, "sgd": 0.7}, None)
+    third = winner_sentence({"frozen": 0.80, "adagrad": 0.83, "sgd": 0.82}, 0.06)
+    assert "1.0 points ahead of sgd, +3.0 against the frozen Θ" in third
+    assert "tied with sgd" in winner_sentence({"frozen": 0.80, "adagrad": 0.83, "sgd": 0.83}, 0.06)
