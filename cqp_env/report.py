@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+import learners
 from cqp_env.classes import CLASS_NAMES, N_CLASSES
 from cqp_env.metrics import student_interval
 from cqp_env.runner import learner_slug, read_csv, write_text_atomic
@@ -65,7 +66,6 @@ def learner_colours(labels) -> dict:
     """One colour per learner label, the same in every plot of every report: a registered learner's plain
     name keeps its place in `learners.available()`, any other label (hyperparameters, env overrides) takes a
     colour from a hash of its text."""
-    import learners  # noqa: PLC0415
     from matplotlib import colormaps  # noqa: PLC0415
 
     palette = colormaps["tab20"].colors

@@ -13,6 +13,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import multiprocessing
 import os
 import re
 import sys
@@ -22,13 +23,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
+import learners
 from cqp_env.classes import N_THETA
+from cqp_env.env import SegmentationStream
 from cqp_env.run_key import run_key
 from cqp_env.scenarios import load_scenario
 from cqp_env.storage import write_text_atomic
-from cqp_env.stream import StandInWarning
+from cqp_env.stream import ScenarioStream, StandInWarning
 from cqp_env.workers import ignore_interrupts
 
 FRAME_COLUMNS = ("frame", "segment", "switch", "after_switch", "frames_since_switch", "loss", "segment_time",
@@ -111,9 +115,6 @@ def run_one(scenario, learner: str, seed: int, out_dir, env_options=None, cache_
 
 def _run_setup(scenario, task: RunTask, cache_dir=None):
     """(env, learner, run key) of a task; `scenario` is its loaded Scenario."""
-    import learners  # noqa: PLC0415
-    from cqp_env.env import SegmentationStream  # noqa: PLC0415
-
     if cache_dir is None:
         cache_dir = Path(task.out_dir) / ".cache"
     env = SegmentationStream(scenario, cache_dir=cache_dir, record_timing=True, **dict(task.env_options))
@@ -268,8 +269,6 @@ def sweep_tasks(scenarios, learner_specs, seeds, out_dir, env_options=None) -> l
 
 def prepare_scenarios(scenarios, out_dir, cache_dir=None):
     """Prepare the frame sources of every scenario once, before workers start (they then only read the cache)."""
-    from cqp_env.stream import ScenarioStream  # noqa: PLC0415
-
     for path in scenarios:
         ScenarioStream(load_scenario(path), cache_dir=cache_dir or Path(out_dir) / ".cache").prepare()
 
@@ -278,7 +277,6 @@ def _run_task(task: RunTask) -> str:
     """Worker entry point: one thread for torch, BLAS and OpenMP per process (the pool is the parallelism,
     and the same thread count everywhere keeps floating-point sums, hence results, identical)."""
     import torch  # noqa: PLC0415
-    from threadpoolctl import threadpool_limits  # noqa: PLC0415
 
     torch.set_num_threads(1)
     with threadpool_limits(limits=1), warnings.catch_warnings():
@@ -302,8 +300,6 @@ def sweep(tasks, backend: str = "local", workers: int = 2, address: str | None =
                 _run_task(task)
                 bar.update()
         else:
-            import multiprocessing  # noqa: PLC0415
-
             # workers fork from a server that has imported the env once (spawn would import torch per worker;
             # a plain fork would copy this process's threads)
             context = multiprocessing.get_context("forkserver")

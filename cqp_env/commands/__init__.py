@@ -5,6 +5,7 @@ from pathlib import Path
 import yaml
 
 import learners
+from cqp_env.env import SegmentationStream
 from cqp_env.scenarios import WORLDS, EnvOptions, fixed_worlds_mapping, load_scenario
 from cqp_env.storage import write_text_atomic
 
@@ -48,8 +49,6 @@ def scenario_for_run(path, seed: int, worlds, out) -> str:
 def check_runs(scenarios, learner_specs, overrides: dict, seeds=None, worlds=None) -> list:
     """Every scenario, learner spec, `--set` option and run seed of a command, checked before any work starts;
     returns the loaded scenarios. A bad one is a ValueError naming it, with a close match where there is one."""
-    from cqp_env.env import SegmentationStream  # noqa: PLC0415 - the env loads the crf and torch
-
     known = [f.name for f in dataclasses.fields(EnvOptions)]
     for key in overrides:
         if key not in known:

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from cqp_env.commands import add_kitti_option, add_worlds_option, check_runs, parse_overrides, scenario_for_run
+from cqp_env.runner import RunTask, run_one
 
 HELP = "run learners over a scenario; results (CSV per frame, JSON summary) are resumable per learner"
 
@@ -20,8 +21,6 @@ def configure(parser):
 
 
 def run(args) -> int:
-    from cqp_env.runner import RunTask, run_one  # noqa: PLC0415
-
     overrides = parse_overrides(args.set)
     (scenario,) = check_runs([args.scenario], args.learner, overrides, args.seed, args.worlds)
     seeds = args.seed if args.seed is not None else scenario.seeds

@@ -1,7 +1,10 @@
 """`cqp-env sweep SCENARIO...`: scenarios × learners × seeds on a process pool or Ray; finished runs are kept."""
 from __future__ import annotations
 
+from dataclasses import replace
+
 from cqp_env.commands import add_kitti_option, add_worlds_option, check_runs, parse_overrides, scenario_for_run
+from cqp_env.runner import sweep, sweep_tasks
 
 HELP = "sweep scenarios x learners x seeds on a local process pool or Ray (resumable)"
 
@@ -20,10 +23,6 @@ def configure(parser):
 
 
 def run(args) -> int:
-    from dataclasses import replace  # noqa: PLC0415
-
-    from cqp_env.runner import sweep, sweep_tasks  # noqa: PLC0415
-
     check_runs(args.scenarios, args.learners, parse_overrides(args.set), args.seeds, args.worlds)
     tasks = [replace(task, scenario=scenario_for_run(task.scenario, task.seed, args.worlds, args.out))
              for task in sweep_tasks(args.scenarios, args.learners, args.seeds, args.out, parse_overrides(args.set))]
