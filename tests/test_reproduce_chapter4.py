@@ -142,3 +142,17 @@ def test_winner_sentence_names_the_winner_margin_and_headroom():
     third = winner_sentence({"frozen": 0.80, "adagrad": 0.83, "sgd": 0.82}, 0.06)
     assert "1.0 points ahead of sgd, +3.0 against the frozen Θ" in third
     assert "tied with sgd" in winner_sentence({"frozen": 0.80, "adagrad": 0.83, "sgd": 0.83}, 0.06)
+
+
+def test_a_loss_file_tuned_with_adagrad_reset_runs_online_and_partial_cqp_with_that_spec(tmp_path):
+    import yaml
+
+    from cqp_env.crf.loss import LossWeights
+    from cqp_env.loss_file import weights_mapping
+
+    path = tmp_path / "loss.yaml"
+    spec = "adagrad-reset:lr=0.05,delta=0.01,v=3"
+    path.write_text(yaml.safe_dump({**weights_mapping(LossWeights()), "provenance": {"learner": spec}}))
+    assert chapter4.role_learners(str(path)) == {"fixed": "frozen", "online": spec,
+                                                  "partial": "partial:inner=adagrad-reset,lr=0.05,delta=0.01,v=3"}
+    assert chapter4.role_learners("thesis") == chapter4.LEARNERS

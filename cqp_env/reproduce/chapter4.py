@@ -5,8 +5,10 @@ switch) and 4.10 (sensitivity to B), each under every loss named with the hindsi
 thesis's numbers beside ours; and the leaderboard of every learner on the switch scenarios.
 
 Fixed CQP is the learner `frozen`, online CQP `adagrad-reset` (Algorithm 6), partial online CQP
-`partial:inner=adagrad-reset`. Run seed k is evaluation world 3000 + 10·k + i of segment i. Everything runs as
-one resumable sweep under DIR/chapter4/.runs/ (the runner keys and keeps finished runs), then the oracles.
+`partial:inner=adagrad-reset` (under a loss file tuned with an ADAGRAD-with-reset spec, that spec:
+`role_learners`); the leaderboard runs every learner with its defaults under every loss. Run seed k is evaluation
+world 3000 + 10·k + i of segment i. Everything runs as one resumable sweep under DIR/chapter4/.runs/ (the runner
+keys and keeps finished runs), then the oracles.
 """
 from __future__ import annotations
 
@@ -73,6 +75,18 @@ def available_losses(losses) -> tuple:
                   "(`cqp-env tune-loss` writes it)." if left else "")
 
 
+def role_learners(loss: str) -> dict:
+    """Fixed, online and partial CQP's learner specs under `loss`: a loss file whose provenance names the
+    ADAGRAD-with-reset spec it was tuned with (`cqp-env tune-loss`) runs online and partial CQP with that spec."""
+    from cqp_env.loss_file import resolve_loss  # noqa: PLC0415
+
+    tuned = resolve_loss(loss).provenance.get("learner")
+    name, _, hyper = tuned.partition(":") if isinstance(tuned, str) else ("", "", "")
+    if name != LEARNERS["online"]:
+        return dict(LEARNERS)
+    return {"fixed": LEARNERS["fixed"], "online": tuned, "partial": LEARNERS["partial"] + ("," + hyper if hyper else "")}
+
+
 def _path(name) -> str:
     path = Path(name)
     return str(path if path.is_absolute() else SCENARIO_DIR / path)
@@ -110,16 +124,17 @@ def plan(config: Chapter4Config, losses, out) -> Plan:
     switch = board[load_scenario(_path(config.switch)).name]
     runs = {}
     for loss in losses:
+        roles = role_learners(loss)
         for d, path in drives.items():
             for role in ("fixed", "online"):
-                runs[("drive", d, role, loss)] = Runs(path, LEARNERS[role], env_options(loss), seeds)
-        for role in LEARNERS:
-            runs[("switch", role, loss)] = Runs(switch, LEARNERS[role], env_options(loss), seeds)
+                runs[("drive", d, role, loss)] = Runs(path, roles[role], env_options(loss), seeds)
+        for role in roles:
+            runs[("switch", role, loss)] = Runs(switch, roles[role], env_options(loss), seeds)
         b_path = drives[config.b_drive]
         own_b = load_scenario(b_path).env.B
         for b in config.b_values:
             extra = {} if int(b) == own_b else {"B": int(b)}
-            runs[("B", int(b), loss)] = Runs(b_path, LEARNERS["online"], env_options(loss, **extra), seeds)
+            runs[("B", int(b), loss)] = Runs(b_path, roles["online"], env_options(loss, **extra), seeds)
         for name, path in board.items():
             for learner in config.leaderboard_learners or learners.available():
                 runs[("board", name, learner, loss)] = Runs(path, learner, env_options(loss), seeds)
@@ -166,7 +181,7 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
 
     base = WORLD_RANGES["evaluation"]
     provenance = {"seeds": seeds, "loss_names": list(losses), "note": note,
-                  "learners": LEARNERS, "config": json_safe(dataclasses.asdict(config)),
+                  "learners": {loss: role_learners(loss) for loss in losses}, "config": json_safe(dataclasses.asdict(config)),
                   "interval": "Student-t 95 % over run seeds (one evaluation world each); differences paired by world"}
 
     def about(scenario, extra="", thesis=True):
@@ -234,7 +249,8 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
     board_out = Path(board_out) if board_out is not None else out.parent
     text = leaderboard_markdown(board, "\n".join(f"- {about(p, thesis=False)}" for p in plan_.board.values())
         + f"\n\nFinal accuracy: mean over the last {config.final_frames} frames; "
-        "regret: Σ over frames of (oracle − learner accuracy). Learners run with their default hyperparameters. "
+        "regret: Σ over frames of (oracle − learner accuracy). Every learner runs with its default hyperparameters "
+        "under every loss (the same tuning budget, none, for all). "
         + note)
     _write(board_out, "leaderboard", {"scenarios": board, **provenance}, "# Leaderboard\n\n" + text)
     return markdown + "\n\n## Leaderboard\n\n" + text
