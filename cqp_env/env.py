@@ -77,11 +77,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from learners import did_you_mean
 from cqp_env.classes import N_CLASSES, N_THETA, initial_theta
 from cqp_env.crf import loss, loss_and_grad, solve_relaxed
 from cqp_env.loss_file import resolve_loss
 from cqp_env.metrics import frame_metrics
-from cqp_env.scenarios import ENV_CHOICES, EnvOptions, load_scenario
+from cqp_env.scenarios import EnvOptionError, EnvOptions, load_scenario
 from cqp_env.stream import ScenarioStream
 
 BIG = float(np.finfo(np.float32).max)
@@ -309,19 +310,12 @@ class SegmentationStream(gym.Env):
 
 def _options(defaults: EnvOptions, given: dict) -> EnvOptions:
     """Scenario env options overridden by keyword arguments, validated with messages naming the option."""
-    known = {f.name for f in dataclasses.fields(EnvOptions)}
-    for key, value in given.items():
+    known = sorted(f.name for f in dataclasses.fields(EnvOptions))
+    for key in given:
         if key not in known:
-            raise TypeError(f"SegmentationStream: unknown option {key!r}; accepted: {', '.join(sorted(known))}")
-        if key in ENV_CHOICES and value not in ENV_CHOICES[key]:
-            raise ValueError(f"SegmentationStream: {key} must be one of {ENV_CHOICES[key]}, got {value!r}")
-        if key in ("B", "iterations", "eval_every") and (
-                isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1):
-            raise ValueError(f"SegmentationStream: {key} must be an integer ≥ 1, got {value!r}")
-        if key in ("max_delta", "theta_limit") and not (np.isfinite(value) and value > 0):
-            raise ValueError(f"SegmentationStream: {key} must be a finite number > 0, got {value!r}")
-        if key == "loss" and not (isinstance(value, str) and value):
-            raise ValueError(f"SegmentationStream: loss must be a loss name or the path of a loss file, got {value!r}")
-        if key == "loss_weights" and not isinstance(value, dict):
-            raise ValueError(f"SegmentationStream: loss_weights must be a dict of LossWeights fields, got {value!r}")
-    return dataclasses.replace(defaults, **given)
+            raise TypeError(f"SegmentationStream: unknown option {key!r}{did_you_mean(key, known)}; "
+                            f"accepted: {', '.join(known)}")
+    try:
+        return dataclasses.replace(defaults, **given)  # EnvOptions checks every value
+    except EnvOptionError as error:
+        raise ValueError(f"SegmentationStream: {error}") from None

@@ -37,6 +37,7 @@ import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 import learners
@@ -58,9 +59,18 @@ class ScenarioError(ValueError):
     """A scenario is malformed; the message names file, line, key path and the offending value."""
 
 
+class EnvOptionError(ValueError):
+    """An env option with a bad value: `field`, `reason` ("must be …") and the `value` received."""
+
+    def __init__(self, field_name: str, reason: str, value):
+        super().__init__(f"{field_name} {reason}, got {value!r}")
+        self.field, self.reason, self.value = field_name, reason, value
+
+
 @dataclass(frozen=True)
 class EnvOptions:
-    """Options of SegmentationStream a scenario may set (keyword arguments of the env override them)."""
+    """Options of SegmentationStream a scenario may set (keyword arguments of the env override them); every
+    value is checked here, once, whether it comes from a scenario file or from the env's keyword arguments."""
 
     B: int = 5
     gradient: str = "autodiff"
@@ -72,6 +82,24 @@ class EnvOptions:
     max_delta: float = 1.0
     theta_limit: float = 100.0
     reward: str = "after"      # "after": −loss after the update (one forward solve); "before": −obs loss (free)
+
+    def __post_init__(self):
+        for name, choices in ENV_CHOICES.items():
+            if getattr(self, name) not in choices:
+                raise EnvOptionError(name, f"must be one of {', '.join(choices)}", getattr(self, name))
+        for name in ("B", "iterations", "eval_every"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise EnvOptionError(name, "must be an integer ≥ 1", value)
+        for name in ("max_delta", "theta_limit"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not math.isfinite(value) \
+                    or value <= 0:
+                raise EnvOptionError(name, "must be a finite number > 0", value)
+        if not isinstance(self.loss, str) or not self.loss:
+            raise EnvOptionError("loss", f"must be one of {', '.join(NAMES)} or the path of a loss file", self.loss)
+        if not isinstance(self.loss_weights, dict):
+            raise EnvOptionError("loss_weights", "must be a mapping of LossWeights fields", self.loss_weights)
 
 
 ENV_CHOICES = {"gradient": ("autodiff", "fd"), "pairwise": ("constant", "contrast"), "reward": ("after", "before")}
@@ -461,25 +489,18 @@ def _check_knob_value(knob, path, reader: _Reader):
 def _env_options(value, path, reader: _Reader, base: Path) -> EnvOptions:
     allowed = set(EnvOptions.__dataclass_fields__)
     reader.mapping(value, path, allowed)
-    options = {}
-    for key, option in value.items():
-        where = path + (key,)
-        if key in ENV_CHOICES:
-            if option not in ENV_CHOICES[key]:
-                reader.fail(where, f"must be one of {', '.join(ENV_CHOICES[key])}", option)
-            options[key] = option
-        elif key in ("B", "iterations", "eval_every"):
-            options[key] = reader.integer(option, where, minimum=1)
-        elif key in ("max_delta", "theta_limit"):
-            options[key] = reader.number(option, where, positive=True)
-        elif key == "loss":
-            options[key] = _loss(option, where, reader, base)
-        else:  # loss_weights
-            options[key] = _loss_weights(option, where, reader)
+    options = dict(value)
+    if "loss" in options:  # a loss file is named relative to the scenario file
+        options["loss"] = _loss(options["loss"], path + ("loss",), reader, base)
     if "loss_weights" in options:
-        _check_loss(options.get("loss", EnvOptions.loss), options["loss_weights"], path + ("loss_weights",), reader,
-                    shown=options["loss_weights"])
-    return EnvOptions(**options)
+        options["loss_weights"] = _loss_weights(options["loss_weights"], path + ("loss_weights",), reader)
+    try:
+        env = EnvOptions(**options)
+    except EnvOptionError as error:
+        reader.fail(path + (error.field,), error.reason, error.value)
+    if "loss_weights" in options:
+        _check_loss(env.loss, env.loss_weights, path + ("loss_weights",), reader, shown=env.loss_weights)
+    return env
 
 
 def _loss(value, path, reader: _Reader, base: Path) -> str:

@@ -73,7 +73,7 @@ MALFORMED = {
                                   r"segments\[1\]\.join\.gradual: blend longer than the segment's 5 frames \(got 9\)"),
     "bad gradient option": ("env: {B: 3}", "env: {B: 3, gradient: symbolic}", 10,
                             r"env\.gradient: must be one of autodiff, fd \(got 'symbolic'\)"),
-    "B not an integer": ("env: {B: 3}", "env: {B: 2.5}", 10, r"env\.B: must be an integer \(got 2\.5\)"),
+    "B not an integer": ("env: {B: 3}", "env: {B: 2.5}", 10, r"env\.B: must be an integer ≥ 1 \(got 2\.5\)"),
     "unknown learner": ("[frozen, adagrad]", "[frozen, adagrod]", 11, r"learners\[1\]: unknown learner.*adagrod"),
     "bad learner hyperparameter": ("[frozen, adagrad]", "[frozen, 'adagrad:lr=-1']", 11,
                                    r"learners\[1\]: invalid learner spec"),
@@ -340,3 +340,21 @@ def test_run_and_sweep_take_worlds_by_writing_each_run_seeds_worlds_into_the_sce
     assert derived.name == "t" and [s.seed for s in derived.segments] == [1020, 1021, 1022]
     with pytest.raises(ScenarioError, match="worlds: must be one of"):
         scenario_for_run(path, 0, "testing", tmp_path / "out")
+
+
+@pytest.mark.parametrize("key, value, reason", [
+    ("B", 0, "must be an integer ≥ 1"), ("iterations", True, "must be an integer ≥ 1"),
+    ("max_delta", -1.0, "must be a finite number > 0"), ("theta_limit", float("inf"), "must be a finite number > 0"),
+    ("reward", "later", "must be one of after, before"), ("loss_weights", [1, 2], "must be a mapping"),
+])
+def test_env_options_are_checked_in_one_place_whether_from_a_file_or_from_keywords(tmp_path, key, value, reason):
+    from cqp_env.env import SegmentationStream
+
+    body = "segments: [{name: a, problems: {m: 20}, frames: 2}]\n"
+    shown = ".inf" if value == float("inf") else value
+    with pytest.raises(ScenarioError, match=re.escape(f"env.{key}: {reason}")):
+        load_scenario(_write(tmp_path, body + f"env: {{{key}: {shown}}}\n"))
+    with pytest.raises(ValueError, match=re.escape(f"SegmentationStream: {key} {reason}")):
+        SegmentationStream(load_scenario(_write(tmp_path, body, name="ok.yaml")), **{key: value})
+    with pytest.raises(TypeError, match=r"unknown option 'itrations' \(did you mean 'iterations'\?\)"):
+        SegmentationStream(load_scenario(_write(tmp_path, body, name="ok.yaml")), itrations=5)

@@ -6,7 +6,7 @@ import yaml
 
 import learners
 from cqp_env.env import SegmentationStream
-from cqp_env.scenarios import WORLDS, EnvOptions, fixed_worlds_mapping, load_scenario
+from cqp_env.scenarios import WORLDS, fixed_worlds_mapping, load_scenario
 from cqp_env.storage import write_text_atomic
 
 
@@ -49,11 +49,6 @@ def scenario_for_run(path, seed: int, worlds, out) -> str:
 def check_runs(scenarios, learner_specs, overrides: dict, seeds=None, worlds=None) -> list:
     """Every scenario, learner spec, `--set` option and run seed of a command, checked before any work starts;
     returns the loaded scenarios. A bad one is a ValueError naming it, with a close match where there is one."""
-    known = [f.name for f in dataclasses.fields(EnvOptions)]
-    for key in overrides:
-        if key not in known:
-            raise ValueError(f"--set {key}=…: unknown env option {key!r}{learners.did_you_mean(key, known)}; "
-                             f"accepted: {', '.join(known)}")
     for spec in learner_specs or ():
         learners.check_spec(spec)
     loaded = []
