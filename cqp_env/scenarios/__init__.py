@@ -28,195 +28,36 @@ read with SafeLoader only. Sources are `cqp_env.sources.spec.SourceSpec`s, parse
 
 Under a range of worlds, run seed k gives segment i the world seed base + 10·k + i (base 1000, 2000, 3000;
 `Scenario.world_seeds`), for frame and problem segments alike, so that run seeds are different worlds.
+
+This module reads and validates files; what a scenario is (the dataclasses, and the env options' checks)
+lives in `scenarios.model`, reading YAML with its lines in `scenarios.reader`.
 """
 from __future__ import annotations
 
 import inspect
-import math
 import re
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
 import yaml
 
 import learners
 from cqp_env.crf import LossWeights, random_problem
 from cqp_env.loss_file import NAMES, is_named, resolve_loss
 from cqp_env.metrics import SUMMARY_METRICS
+from cqp_env.scenarios.model import (ENV_CHOICES, RANGE_RUN_SEEDS, RANGE_SEGMENTS, WORLD_RANGES, WORLDS, EnvOptionError,
+                                     EnvOptions, Scenario, ScenarioError, Segment)
+from cqp_env.scenarios.reader import Reader, read_marked
 from cqp_env.sources.spec import KINDS, SourceSpec, SourceSpecError
+
+__all__ = ["DEFAULT_LEARNERS", "ENV_CHOICES", "RANGE_RUN_SEEDS", "RANGE_SEGMENTS", "SHIPPED_DIR", "WORLDS",
+           "WORLD_RANGES", "EnvOptionError", "EnvOptions", "Scenario", "ScenarioError", "Segment", "derived_mapping",
+           "fixed_worlds_mapping", "knob_defaults", "load_scenario", "scenario_path"]
 
 SEGMENT_KEYS = {"name", "source", "stand_in", "problems", "frames", "seed", "join"}
 TOP_KEYS = {"name", "description", "segments", "env", "learners", "seeds", "metrics", "recovery_frames", "worlds"}
 DEFAULT_LEARNERS = ("frozen", "adagrad", "adagrad-reset")
-WORLD_RANGES = {"training": 1000, "calibration": 2000, "evaluation": 3000}  # DESIGN: three disjoint ranges
-WORLDS = ("fixed", *WORLD_RANGES)
-SHIPPED_DIR = Path(__file__).resolve().parents[1] / "scenarios"  # the scenarios a name alone finds
-RANGE_SEGMENTS, RANGE_RUN_SEEDS = 10, 100  # base + 10·k + i stays inside its range of 1000 seeds
-
-
-class ScenarioError(ValueError):
-    """A scenario is malformed; the message names file, line, key path and the offending value."""
-
-
-class EnvOptionError(ValueError):
-    """An env option with a bad value: `field`, `reason` ("must be …") and the `value` received."""
-
-    def __init__(self, field_name: str, reason: str, value):
-        super().__init__(f"{field_name} {reason}, got {value!r}")
-        self.field, self.reason, self.value = field_name, reason, value
-
-
-@dataclass(frozen=True)
-class EnvOptions:
-    """Options of SegmentationStream a scenario may set (keyword arguments of the env override them); every
-    value is checked here, once, whether it comes from a scenario file or from the env's keyword arguments."""
-
-    B: int = 5
-    gradient: str = "autodiff"
-    iterations: int = 25
-    pairwise: str = "constant"
-    loss: str = "thesis"       # thesis | thesis-per-step | tuned | path of a loss file (cqp_env.loss_file)
-    loss_weights: dict = field(default_factory=dict)  # field overrides on top of the named loss
-    eval_every: int = 1
-    max_delta: float = 1.0
-    theta_limit: float = 100.0
-    reward: str = "after"      # "after": −loss after the update (one forward solve); "before": −obs loss (free)
-
-    def __post_init__(self):
-        for name, choices in ENV_CHOICES.items():
-            if getattr(self, name) not in choices:
-                raise EnvOptionError(name, f"must be one of {', '.join(choices)}", getattr(self, name))
-        for name in ("B", "iterations", "eval_every"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-                raise EnvOptionError(name, "must be an integer ≥ 1", value)
-        for name in ("max_delta", "theta_limit"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not math.isfinite(value) \
-                    or value <= 0:
-                raise EnvOptionError(name, "must be a finite number > 0", value)
-        if not isinstance(self.loss, str) or not self.loss:
-            raise EnvOptionError("loss", f"must be one of {', '.join(NAMES)} or the path of a loss file", self.loss)
-        if not isinstance(self.loss_weights, dict):
-            raise EnvOptionError("loss_weights", "must be a mapping of LossWeights fields", self.loss_weights)
-
-
-ENV_CHOICES = {"gradient": ("autodiff", "fd"), "pairwise": ("constant", "contrast"), "reward": ("after", "before")}
-
-
-@dataclass(frozen=True)
-class Segment:
-    """One stretch of the stream: frames [start, stop) of a source, joined to the previous one abruptly or gradually."""
-
-    name: str
-    kind: str                 # "problems" | "prepared" | "synthetic" | "kitti"
-    spec: SourceSpec | None   # source with resolved paths (None for problems)
-    start: int
-    stop: int
-    seed: int
-    blend: int = 0            # 0 = abrupt switch, k = gradual over the first k frames
-    knobs: dict = field(default_factory=dict)
-    stand_in: SourceSpec | None = None
-
-    @property
-    def frames(self) -> int:
-        """Number of frames the segment contributes."""
-        return self.stop - self.start
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """A validated scenario: segments in stream order plus what to run and report."""
-
-    name: str
-    segments: tuple
-    env: EnvOptions
-    learners: tuple
-    seeds: tuple
-    metrics: tuple
-    recovery_frames: int = 50
-    description: str = ""
-    path: Path | None = None
-    worlds: str = "fixed"
-
-    @property
-    def frames(self) -> int:
-        """Length of the stream in frames."""
-        return sum(s.frames for s in self.segments)
-
-    def world_seeds(self, run_seed=None) -> tuple:
-        """The world seed of each segment for run seed k: its own `seed` under `worlds: fixed`, else
-        base + 10·k + i for segment i (base 1000 training, 2000 calibration, 3000 evaluation)."""
-        if self.worlds == "fixed":
-            return tuple(s.seed for s in self.segments)
-        if len(self.segments) > RANGE_SEGMENTS:
-            raise ValueError(f"scenario {self.name!r}: worlds from a range take at most {RANGE_SEGMENTS} segments, "
-                             f"it has {len(self.segments)}")
-        if run_seed is None or not 0 <= int(run_seed) < RANGE_RUN_SEEDS:
-            raise ValueError(f"scenario {self.name!r} takes its worlds from the {self.worlds} range: it needs a run "
-                             f"seed in 0..{RANGE_RUN_SEEDS - 1}, got {run_seed!r}")
-        return tuple(WORLD_RANGES[self.worlds] + 10 * int(run_seed) + i for i in range(len(self.segments)))
-
-    def switch_frames(self) -> list:
-        """Stream index of the first frame of every segment after the first (where a switch starts)."""
-        starts, total = [], 0
-        for segment in self.segments:
-            if total:
-                starts.append(total)
-            total += segment.frames
-        return starts
-
-
-class _Reader:
-    """Walks a loaded YAML document with its node marks, so that errors can name file, line and key path."""
-
-    def __init__(self, origin: str, marks: dict):
-        self.origin, self.marks = origin, marks
-
-    def fail(self, path: tuple, message: str, value=None):
-        line = self.marks.get(path)
-        where = f"{self.origin}:{line}" if line else self.origin
-        key = _key_path(path) or "<top>"
-        shown = "" if value is None else f" (got {value!r})"
-        raise ScenarioError(f"{where}: {key}: {message}{shown}")
-
-    def mapping(self, value, path, allowed: set, required: set = frozenset()):
-        if not isinstance(value, dict):
-            self.fail(path, "must be a mapping", value)
-        for key in value:
-            if not isinstance(key, str):
-                self.fail(path, "keys must be strings", key)
-            if key not in allowed:
-                self.fail(path + (key,), f"unknown key; allowed: {', '.join(sorted(allowed))}", key)
-        for key in sorted(required):
-            if key not in value:
-                self.fail(path, f"missing required key '{key}'")
-        return value
-
-    def integer(self, value, path, minimum=None):
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(path, "must be an integer", value)
-        if minimum is not None and value < minimum:
-            self.fail(path, f"must be ≥ {minimum}", value)
-        return value
-
-    def number(self, value, path, positive=False):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            self.fail(path, "must be a finite number", value)
-        if positive and value <= 0:
-            self.fail(path, "must be > 0", value)
-        return float(value)
-
-    def string(self, value, path):
-        if not isinstance(value, str) or not value.strip():
-            self.fail(path, "must be a non-empty string", value)
-        return value
-
-    def string_list(self, value, path):
-        if not isinstance(value, list) or not value:
-            self.fail(path, "must be a non-empty list", value)
-        return [self.string(v, path + (i,)) for i, v in enumerate(value)]
+SHIPPED_DIR = Path(__file__).resolve().parents[2] / "scenarios"  # the scenarios a name alone finds
 
 
 def load_scenario(source) -> Scenario:
@@ -225,24 +66,9 @@ def load_scenario(source) -> Scenario:
     if isinstance(source, Scenario):
         return source
     if isinstance(source, dict):
-        return _build(source, _Reader("<scenario mapping>", {}), base=Path.cwd(), path=None)
+        return _build(source, Reader("<scenario mapping>", {}), base=Path.cwd(), path=None)
     path = scenario_path(source)
-    try:
-        text = path.read_text()
-    except OSError as error:
-        raise ScenarioError(f"{path}: cannot read scenario file ({error.strerror})") from None
-    try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.load(text, Loader=yaml.SafeLoader)
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        where = f"{path}:{mark.line + 1}" if mark else str(path)
-        raise ScenarioError(f"{where}: not valid YAML ({getattr(error, 'problem', error)})") from None
-    marks = {}
-    reader = _Reader(str(path), marks)
-    _collect_marks(node, (), marks, reader)
-    if data is None:
-        reader.fail((), "the file is empty")
+    data, reader = read_marked(path)
     return _build(data, reader, base=path.parent, path=path)
 
 
@@ -287,33 +113,7 @@ def fixed_worlds_mapping(path, run_seed: int, worlds: str | None = None) -> dict
     return data
 
 
-def _collect_marks(node, path, marks, reader):
-    """Record the line of every node by key path; reject duplicate keys (PyYAML would keep the last silently)."""
-    if node is None:
-        return
-    marks[path] = node.start_mark.line + 1
-    if isinstance(node, yaml.MappingNode):
-        seen = set()
-        for key_node, value_node in node.value:
-            key = key_node.value
-            if key in seen:
-                marks[path + (key,)] = key_node.start_mark.line + 1
-                reader.fail(path + (key,), "duplicate key", key)
-            seen.add(key)
-            _collect_marks(value_node, path + (key,), marks, reader)
-    elif isinstance(node, yaml.SequenceNode):
-        for i, item in enumerate(node.value):
-            _collect_marks(item, path + (i,), marks, reader)
-
-
-def _key_path(path) -> str:
-    text = ""
-    for part in path:
-        text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else part)
-    return text
-
-
-def _build(data, reader: _Reader, base: Path, path) -> Scenario:
+def _build(data, reader: Reader, base: Path, path) -> Scenario:
     reader.mapping(data, (), TOP_KEYS, required={"segments"})
     name = reader.string(data["name"], ("name",)) if "name" in data else (path.stem if path else "scenario")
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
@@ -352,7 +152,7 @@ def _build(data, reader: _Reader, base: Path, path) -> Scenario:
                     metrics=metrics, recovery_frames=recovery, description=description, path=path, worlds=worlds)
 
 
-def _worlds(value, reader: _Reader, n_segments: int, seeds) -> str:
+def _worlds(value, reader: Reader, n_segments: int, seeds) -> str:
     """`worlds:` fixed or a range; a range gives each run seed 10 consecutive world seeds, one per segment."""
     if value not in WORLDS:
         reader.fail(("worlds",), f"must be one of {', '.join(WORLDS)}", value)
@@ -365,7 +165,7 @@ def _worlds(value, reader: _Reader, n_segments: int, seeds) -> str:
     return value
 
 
-def _segment(raw, path, reader: _Reader, base: Path, previous) -> Segment:
+def _segment(raw, path, reader: Reader, base: Path, previous) -> Segment:
     reader.mapping(raw, path, SEGMENT_KEYS, required={"name", "frames"})
     name = reader.string(raw["name"], path + ("name",))
     if ("source" in raw) == ("problems" in raw):
@@ -410,7 +210,7 @@ def _segment(raw, path, reader: _Reader, base: Path, previous) -> Segment:
     return Segment(name, spec.kind, spec, start, stop, seed, blend, {}, stand_in)
 
 
-def _join(value, path, reader: _Reader) -> int:
+def _join(value, path, reader: Reader) -> int:
     if value == "abrupt":
         return 0
     if isinstance(value, dict):
@@ -419,7 +219,7 @@ def _join(value, path, reader: _Reader) -> int:
     reader.fail(path, "must be 'abrupt' or {gradual: k}", value)
 
 
-def _source_spec(value, path, reader: _Reader, base: Path) -> SourceSpec:
+def _source_spec(value, path, reader: Reader, base: Path) -> SourceSpec:
     """A segment's source: parsed, relative paths resolved against `base`, a synthetic profile loaded (with its
     overlays) so that a bad profile file fails now, naming its key."""
     text = reader.string(value, path)
@@ -446,7 +246,7 @@ def knob_defaults() -> dict:
             if p.default is not inspect.Parameter.empty}
 
 
-def _check_blendable(previous: Segment, knobs: dict, path, reader: _Reader):
+def _check_blendable(previous: Segment, knobs: dict, path, reader: Reader):
     """A gradual join interpolates knobs; one given on one side only needs a numeric default to start from."""
     defaults = knob_defaults()
     for key in sorted(set(previous.knobs) ^ set(knobs)):
@@ -456,7 +256,7 @@ def _check_blendable(previous: Segment, knobs: dict, path, reader: _Reader):
                         f"'{previous.name}' and this segment", key)
 
 
-def _knobs(value, path, reader: _Reader) -> dict:
+def _knobs(value, path, reader: Reader) -> dict:
     """random_problem knobs: names must be parameters of cqp_env.crf.random_problem."""
     if not isinstance(value, dict):
         reader.fail(path, "must be a mapping of random_problem knobs", value)
@@ -476,7 +276,7 @@ def _knobs(value, path, reader: _Reader) -> dict:
     return dict(value)
 
 
-def _check_knob_value(knob, path, reader: _Reader):
+def _check_knob_value(knob, path, reader: Reader):
     if isinstance(knob, list):
         for i, item in enumerate(knob):
             _check_knob_value(item, path + (i,), reader)
@@ -486,7 +286,7 @@ def _check_knob_value(knob, path, reader: _Reader):
         reader.fail(path, "knob values must be numbers, strings, booleans or lists of them", knob)
 
 
-def _env_options(value, path, reader: _Reader, base: Path) -> EnvOptions:
+def _env_options(value, path, reader: Reader, base: Path) -> EnvOptions:
     allowed = set(EnvOptions.__dataclass_fields__)
     reader.mapping(value, path, allowed)
     options = dict(value)
@@ -503,7 +303,7 @@ def _env_options(value, path, reader: _Reader, base: Path) -> EnvOptions:
     return env
 
 
-def _loss(value, path, reader: _Reader, base: Path) -> str:
+def _loss(value, path, reader: Reader, base: Path) -> str:
     """`loss:` a built-in name, or a loss file (relative to the scenario file) read and validated now."""
     if not isinstance(value, str) or not value:
         reader.fail(path, f"must be one of {', '.join(NAMES)} or the path of a loss file", value)
@@ -512,7 +312,7 @@ def _loss(value, path, reader: _Reader, base: Path) -> str:
     return resolved
 
 
-def _check_loss(loss, overrides, path, reader: _Reader, shown):
+def _check_loss(loss, overrides, path, reader: Reader, shown):
     """The named loss with the overrides on top must resolve (a readable, valid loss file; valid fields)."""
     try:
         resolve_loss(loss, overrides)
@@ -520,7 +320,7 @@ def _check_loss(loss, overrides, path, reader: _Reader, shown):
         reader.fail(path, f"invalid loss ({error})", shown)
 
 
-def _loss_weights(value, path, reader: _Reader) -> dict:
+def _loss_weights(value, path, reader: Reader) -> dict:
     """Loss weights (Table 4.1): keys must be fields of cqp_env.crf.LossWeights; values numbers or lists."""
     if not isinstance(value, dict):
         reader.fail(path, "must be a mapping of LossWeights fields", value)
@@ -533,7 +333,7 @@ def _loss_weights(value, path, reader: _Reader) -> dict:
     return dict(value)
 
 
-def _check_learner(spec, path, reader: _Reader):
+def _check_learner(spec, path, reader: Reader):
     """A learner spec is NAME or NAME:k=v,...; NAME must be one of learners.available()."""
     name = spec.split(":", 1)[0]
     if name not in learners.available():
