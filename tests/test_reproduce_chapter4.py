@@ -81,6 +81,8 @@ def test_layout_and_schema(reproduced):
             assert {"precision", "recall", "accuracy", "f1", "f1_interval"} <= set(entry["losses"][loss][role])
     assert entry["thesis"]["f1"] == {"fixed": 0.8458, "online": 0.8692, "gain": pytest.approx(0.0234)}
     assert {"oracle_accuracy", "oracle_macro_f1", "headroom"} <= set(entry["oracle"])
+    # the oracle saw the runs' worlds: its Θ = 1 scores exactly what the frozen runs recorded
+    assert entry["oracle"]["frozen_accuracy"] == pytest.approx(entry["losses"]["thesis"]["fixed"]["pixel_accuracy"])
     assert "agreement" in table and table["agreement"].startswith("The thesis's online CQP gained +2.3 to +5.3")
     per_class = json.loads((out / "chapter4" / "table_4_3.json").read_text())
     assert set(per_class["classes"]) == {"pedestrian_cyclist", "ground", "vegetation", "building", "sky", "vehicle"}
