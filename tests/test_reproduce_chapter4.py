@@ -158,3 +158,20 @@ def test_a_loss_file_tuned_with_adagrad_reset_runs_online_and_partial_cqp_with_t
     assert chapter4.role_learners(str(path)) == {"fixed": "frozen", "online": spec,
                                                   "partial": "partial:inner=adagrad-reset,lr=0.05,delta=0.01,v=3"}
     assert chapter4.role_learners("thesis") == chapter4.LEARNERS
+
+
+def test_frames_cut_every_segment_and_bound_the_window():
+    config = chapter4.QUICK.with_frames(12)
+    assert (config.drive_frames, config.switch_frames, config.recovery_frames) == (12, 12, 12)
+    assert chapter4.FULL.with_frames(80).recovery_frames == 50
+    with pytest.raises(ValueError, match="frames must be an integer ≥ 2, got 1"):
+        chapter4.QUICK.with_frames(1)
+
+
+@pytest.mark.parametrize("option", [["--frames", "1"], ["--losses", "no-such-loss.yaml"]])
+def test_a_bad_chapter_4_option_stops_reproduce_before_any_work(tmp_path, capsys, option):
+    from cqp_env import cli
+
+    assert cli.main(["reproduce", *option, "--out", str(tmp_path / "out")]) == 2
+    assert "cqp-env reproduce:" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

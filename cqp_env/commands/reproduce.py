@@ -25,6 +25,9 @@ def configure(parser):
     parser.add_argument("--losses", nargs="+", metavar="LOSS",
                         help="Chapter 4: losses to run each item under (default: thesis tuned; tuned is left out, "
                              "with a note, while its loss file does not exist)")
+    parser.add_argument("--frames", type=int, metavar="N",
+                        help="Chapter 4: frames per segment of every scenario, Figure 4.9's window at most N "
+                             "(default: quick 4, full the scenarios' own)")
     parser.add_argument("--backend", choices=("local", "ray"), default="local", help="Chapter 4: sweep backend")
     parser.add_argument("--workers", type=int, default=2,
                         help="worker processes (Chapter 3: worlds evaluated at once; Chapter 4: the sweep's)")
@@ -36,18 +39,31 @@ def run(args) -> int:
 
     out = Path(args.out)
     chapters = args.chapter or ["3", "4"]
+    config4 = _chapter4_config(args, chapter4) if "4" in chapters else None  # checked before any work starts
     if "3" in chapters:
         config = chapter3.QUICK if args.quick else chapter3.FULL
         if args.seeds:
             config = config.with_run_seeds(args.seeds)
         print(chapter3.reproduce(out / "chapter3", config, cache_dir=args.cache or out / ".cache",
                                  workers=args.workers))
-    if "4" in chapters:
-        config = chapter4.QUICK if args.quick else chapter4.FULL
-        if args.seeds:
-            config = config.with_run_seeds(args.seeds)
-        if args.losses:
-            config = dataclasses.replace(config, losses=tuple(args.losses))
-        print(chapter4.reproduce(out / "chapter4", config, backend=args.backend, workers=args.workers))
+    if config4 is not None:
+        print(chapter4.reproduce(out / "chapter4", config4, backend=args.backend, workers=args.workers))
     print(f"index: {index.write_index(out)}")
     return 0
+
+
+def _chapter4_config(args, chapter4):
+    """Chapter 4's configuration from --quick, --seeds, --losses and --frames; a bad one is a ValueError."""
+    from cqp_env.loss_file import resolve_loss  # noqa: PLC0415
+
+    config = chapter4.QUICK if args.quick else chapter4.FULL
+    if args.seeds:
+        config = config.with_run_seeds(args.seeds)
+    if args.losses:
+        for loss in args.losses:
+            if loss != "tuned":  # `tuned` may not exist yet: chapter 4 then reports without it, with a note
+                resolve_loss(loss)
+        config = dataclasses.replace(config, losses=tuple(args.losses))
+    if args.frames is not None:
+        config = config.with_frames(args.frames)
+    return config

@@ -28,6 +28,7 @@ from cqp_env.storage import write_text_atomic
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 DRIVES = ("drive_0071", "drive_0095", "drive_0038", "drive_0093")
 LEARNERS = {"fixed": "frozen", "online": "adagrad-reset", "partial": "partial:inner=adagrad-reset"}
+FULL_RECOVERY = 50  # Figure 4.9: the first 50 frames after the switch
 LEADERBOARD = ("drive_0093_to_0071.yaml", "dusk_ladder_025.yaml", "dusk_ladder_050.yaml", "dusk_ladder_075.yaml",
                "dusk_ladder_100.yaml", "gradual_drift.yaml")
 
@@ -43,7 +44,7 @@ class Chapter4Config:
     drive_frames: int | None = None      # frames per drive (None: the scenario's 300)
     switch: str = "drive_0093_to_0071.yaml"
     switch_frames: int | None = None     # frames per segment of every switch scenario (None: their own)
-    recovery_frames: int = 50            # Figure 4.9's window after the switch
+    recovery_frames: int = FULL_RECOVERY  # Figure 4.9's window after the switch
     b_drive: str = "0038"                # Figure 4.10
     b_values: tuple = (1, 5, 10, 20)
     leaderboard: tuple = LEADERBOARD
@@ -54,6 +55,13 @@ class Chapter4Config:
     def with_run_seeds(self, seeds) -> "Chapter4Config":
         """The same configuration on other evaluation worlds."""
         return dataclasses.replace(self, run_seeds=tuple(int(s) for s in seeds))
+
+    def with_frames(self, frames: int) -> "Chapter4Config":
+        """Every segment cut to `frames` frames, Figure 4.9's window (and recovery) at most that."""
+        if isinstance(frames, bool) or not isinstance(frames, int) or frames < 2:
+            raise ValueError(f"chapter 4: frames must be an integer ≥ 2, got {frames!r}")
+        return dataclasses.replace(self, drive_frames=frames, switch_frames=frames,
+                                   recovery_frames=min(FULL_RECOVERY, frames))
 
 
 FULL = Chapter4Config()
