@@ -13,14 +13,13 @@ keys and keeps finished runs), then the oracles.
 from __future__ import annotations
 
 import dataclasses
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from cqp_env.oracle import OracleBudget
 from cqp_env.reproduce import chapter4_items as items
 from cqp_env.reproduce.chapter4_runs import Runs, cut_scenario, env_options, read_oracles, read_runs
-from cqp_env.reproduce.chapter3 import json_safe
+from cqp_env.reproduce.chapter3 import _write, json_safe  # a table's JSON (NaN as null) and Markdown, atomically
 from cqp_env.reproduce.thesis_chapter4 import FIGURES
 from cqp_env.scenarios import WORLD_RANGES, load_scenario
 from cqp_env.storage import write_text_atomic
@@ -159,11 +158,6 @@ def run_all(plan_: Plan, config: Chapter4Config, out, backend: str = "local", wo
     sweep(tasks, backend=backend, workers=workers, progress=progress)
     fit_oracles([*plan_.drives.values(), *plan_.board.values()], config.run_seeds, out, config.oracle_budget,
                 workers=workers, progress=progress)
-
-
-def _write(folder: Path, name: str, payload: dict, markdown: str):
-    write_text_atomic(folder / f"{name}.json", json.dumps(json_safe(payload), indent=1, allow_nan=False))
-    write_text_atomic(folder / f"{name}.md", markdown + "\n")
 
 
 def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", workers: int = 2, progress=True,
