@@ -9,7 +9,7 @@ segments:
     stand_in: synthetic:drive-0038
     frames: 100
     seed: 38
-env: {B: 10}
-learners: [frozen, adagrad, adagrad-reset]
+env: {B: 10, loss: tuned}  # loss: thesis for Table 4.1 (docs/loss_tuning.md)
+learners: [frozen, adagrad, "adagrad-reset:lr=0.0418843,delta=0.000235872,v=19"]
 seeds: [0]
 metrics: [accuracy, macro_precision, macro_recall, macro_accuracy, macro_f1]
