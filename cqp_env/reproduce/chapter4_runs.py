@@ -7,6 +7,7 @@ interrupted `reproduce` redoes only what is missing or stale.
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,6 +17,7 @@ import yaml
 from cqp_env.runner import RunTask, read_csv
 from cqp_env.scenarios import derived_mapping, load_scenario
 from cqp_env.storage import write_text_atomic
+from cqp_env.stream import StandInWarning
 
 WORLDS = "evaluation"
 
@@ -93,7 +95,8 @@ def _fit_oracle(job) -> str:
 
     scenario, seed, out, budget = job
     torch.set_num_threads(1)
-    with threadpool_limits(limits=1):
+    with threadpool_limits(limits=1), warnings.catch_warnings():
+        warnings.simplefilter("ignore", StandInWarning)  # the main process has told the user while preparing
         result = scenario_oracles(load_scenario(scenario), seed, {"loss": ORACLE_LOSS}, cache_dir=Path(out) / ".cache", budget=budget,
                                   progress=False)
     return str(write_text_atomic(oracle_file(out, scenario, seed), json.dumps(result, indent=1, allow_nan=True)))
