@@ -64,7 +64,7 @@ def json_safe(value):
     return value
 
 
-def _write(folder: Path, name: str, payload: dict | None = None, markdown: str | None = None):
+def write_item(folder: Path, name: str, payload: dict | None = None, markdown: str | None = None):
     if payload is not None:
         write_text_atomic(folder / f"{name}.json", json.dumps(json_safe(payload), indent=1, allow_nan=False))
     if markdown is not None:
@@ -147,13 +147,13 @@ def reproduce(out, config: Chapter3Config = FULL, cache_dir=None, progress: bool
     table["comparisons"] = {"methods": tables.paired_differences(table["methods"]),
                             "searched": tables.paired_differences(table["searched"])}
     table["agreement"] = tables.agreement(table["methods"])
-    _write(out, "table_3_2", table, "## Table 3.2\n\n" + tables.table_3_2_markdown(table))
+    write_item(out, "table_3_2", table, "## Table 3.2\n\n" + tables.table_3_2_markdown(table))
 
     per_class = tables.table_3_3({m: class_rows(unit_scores[m], seeds, drives) for m in ("hop", "cqp")},
                                  {m: class_rows(searched_scores[m], seeds, drives) for m in ("hop", "cqp")})
     per_class.update(seeds=seeds, world_seeds=world_seeds, unaries=UNARIES,
                      searched_weights={m: chosen[m] for m in ("hop", "cqp")})
-    _write(out, "table_3_3", per_class,
+    write_item(out, "table_3_3", per_class,
            "## Table 3.3 (unit Θ)\n\n" + tables.table_3_3_markdown(per_class) + "\n\n## Table 3.3 (searched weights: "
            f"HOP {chosen['hop']:g}, CQP {chosen['cqp']:g})\n\n" + tables.table_3_3_markdown(per_class, "searched"))
 
@@ -161,12 +161,12 @@ def reproduce(out, config: Chapter3Config = FULL, cache_dir=None, progress: bool
                   "chosen": chosen, "world_seeds": table["searched_on"]["world_seeds"],
                   "per_world": {m: {f"{w:g}": {world.name: grid_scores[(w, world)][m]["macro_f1"] for world in training}
                                     for w in config.grid} for m in ALL_METHODS}}
-    _write(out, "grid_search", grid_table, "## Grid search\n\n" + tables.grid_markdown(curves, chosen, grid_table["world_seeds"]))
+    write_item(out, "grid_search", grid_table, "## Grid search\n\n" + tables.grid_markdown(curves, chosen, grid_table["world_seeds"]))
     figures.grid_figure(curves, chosen, out / "grid_search.png",
                         f"macro F1 against the pairwise weight, training worlds {grid_table['world_seeds']}")
 
     energy = energy_domination(config, unit, searched, chosen["cqp"], unit_scores, searched_scores, seeds, drives, metric_row)
-    _write(out, "energy_domination", energy, "## Energy domination\n\n" + tables.energy_markdown(energy))
+    write_item(out, "energy_domination", energy, "## Energy domination\n\n" + tables.energy_markdown(energy))
 
     trace_figures(out, evaluation[0], config, cache_dir)
     figures.figure_3_12(out / "figure_3_12", config.figure_sizes, config.figure_repeats, config.general_budget)

@@ -19,7 +19,7 @@ from pathlib import Path
 from cqp_env.oracle import OracleBudget
 from cqp_env.reproduce import chapter4_items as items
 from cqp_env.reproduce.chapter4_runs import Runs, cut_scenario, env_options, read_oracles, read_runs
-from cqp_env.reproduce.chapter3 import _write, json_safe  # a table's JSON (NaN as null) and Markdown, atomically
+from cqp_env.reproduce.chapter3 import json_safe, write_item  # a table's JSON (NaN as null) and Markdown, atomically
 from cqp_env.reproduce.thesis_chapter4 import FIGURES
 from cqp_env.scenarios import WORLD_RANGES, load_scenario
 from cqp_env.storage import write_text_atomic
@@ -201,14 +201,14 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
 
     table = items.table_4_2(drive_runs, drive_oracles, losses)
     text = tables.table_4_2_markdown(table, "\n".join(f"- {about(p)}" for p in plan_.drives.values()))
-    _write(out, "table_4_2", {**table, **provenance}, "## Table 4.2\n\n" + text)
+    write_item(out, "table_4_2", {**table, **provenance}, "## Table 4.2\n\n" + text)
     sections.append("## Table 4.2\n\n" + text)
 
     c = config.class_drive
     if c in drive_runs:
         table = items.table_4_3(drive_runs[c])
         text = tables.table_4_3_markdown(table, about(plan_.drives[c]) + " The oracle file holds no per-class scores.")
-        _write(out, "table_4_3", {**table, **provenance, "drive": c}, "## Table 4.3\n\n" + text)
+        write_item(out, "table_4_3", {**table, **provenance, "drive": c}, "## Table 4.3\n\n" + text)
         sections.append("## Table 4.3\n\n" + text)
 
         data = items.figure_4_2(drive_runs[c], drive_oracles[c])
@@ -254,7 +254,7 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
         "regret: Σ over frames of (oracle − learner accuracy). Every learner runs with its default hyperparameters "
         "under every loss (the same tuning budget, none, for all). "
         + note)
-    _write(board_out, "leaderboard", {"scenarios": board, **provenance}, "# Leaderboard\n\n" + text)
+    write_item(board_out, "leaderboard", {"scenarios": board, **provenance}, "# Leaderboard\n\n" + text)
     return markdown + "\n\n## Leaderboard\n\n" + text
 
 
@@ -264,5 +264,5 @@ def _figure(out: Path, name: str, title: str, data: dict, provenance: dict, abou
 
     text = figure_summary_markdown(title, about, FIGURES[name], data["agreement"], f"{name}.png")
     text += "\n\n" + table if table else ""
-    _write(out, name, {**data, **provenance}, text)
+    write_item(out, name, {**data, **provenance}, text)
     return text

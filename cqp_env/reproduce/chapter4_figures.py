@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from cqp_env.classes import CLASS_NAMES, N_CLASSES
-from cqp_env.reproduce.figures import _pyplot, _save
+from cqp_env.reproduce.figures import pyplot, save_figure
 
 LEARNER_STYLE = {"fixed": ("tab:blue", "CQP (fixed Θ)"), "online": ("tab:red", "online CQP"),
                  "partial": ("tab:green", "partial online CQP")}
@@ -21,7 +21,7 @@ def _line(ax, x, entry, colour, label, style="-"):
 
 def figure_4_2(data: dict, path, caption: str):
     """Overall, referenced and unreferenced per-frame accuracy, fixed and online, each loss, oracle dotted."""
-    plt = _pyplot()
+    plt = pyplot()
     panels = (("accuracy", "overall"), ("accuracy_referenced", "superpixels with reference labels"),
               ("accuracy_unreferenced", "superpixels without reference labels"))
     fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
@@ -39,12 +39,12 @@ def figure_4_2(data: dict, path, caption: str):
     axes[0].legend(fontsize=7, loc="lower left")
     axes[-1].set_xlabel("frame")
     fig.suptitle(caption, fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def figure_4_6(data: dict, path, caption: str):
     """Online − fixed accuracy per frame, one panel per drive, each loss."""
-    plt = _pyplot()
+    plt = pyplot()
     drives = list(data["drives"])
     fig, axes = plt.subplots(len(drives), 1, figsize=(10, 2.3 * len(drives) + 0.6), sharex=False, squeeze=False)
     for ax, drive in zip(axes[:, 0], drives):
@@ -56,12 +56,12 @@ def figure_4_6(data: dict, path, caption: str):
         ax.legend(fontsize=7)
     axes[-1, 0].set_xlabel("frame")
     fig.suptitle(caption, fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def figure_4_8(data: dict, path, caption: str):
     """Unary and on-diagonal Θ of the online learner across the switch (mean over worlds), each loss."""
-    plt = _pyplot()
+    plt = pyplot()
     losses = list(data["losses"])
     fig, axes = plt.subplots(2, len(losses), figsize=(6 * len(losses), 6), sharex=True, squeeze=False)
     colours = plt.get_cmap("tab10").colors
@@ -79,12 +79,12 @@ def figure_4_8(data: dict, path, caption: str):
         axes[1, j].set_xlabel("frame")
     axes[0, 0].legend(fontsize=6, loc="upper left")
     fig.suptitle(caption, fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def figure_4_9(data: dict, path, caption: str):
     """Accuracy over the first frames after the switch: fixed, partial and online per loss, the oracle's Θ."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for loss, entry in data["losses"].items():
         for learner, series in entry["curves"].items():
@@ -95,12 +95,12 @@ def figure_4_9(data: dict, path, caption: str):
     ax.set_ylabel("accuracy")
     ax.legend(fontsize=7)
     fig.suptitle(caption, fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def figure_4_10(data: dict, path, caption: str):
     """Accuracy and macro F1 of the online learner against B, each loss, fixed and the oracle as lines."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for ax, key in zip(axes, ("accuracy", "macro_f1")):
         for loss, entry in data["losses"].items():
@@ -116,4 +116,4 @@ def figure_4_10(data: dict, path, caption: str):
         ax.set_ylabel(key)
     axes[0].legend(fontsize=7)
     fig.suptitle(caption, fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)

@@ -42,7 +42,8 @@ def cqp_trace(problem, theta, pairwise: str, iterations: int) -> Trace:
     return Trace(labels=np.array(labels), relaxed=relaxed, discrete=discrete)
 
 
-def _save(figure, path) -> Path:
+def save_figure(figure, path) -> Path:
+    """Write a figure as PNG atomically and close it (chapters 3 and 4 share this)."""
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
     with atomic_open(path) as handle:
@@ -51,7 +52,8 @@ def _save(figure, path) -> Path:
     return Path(path)
 
 
-def _pyplot():
+def pyplot():
+    """matplotlib.pyplot on the Agg backend: figures are files, never windows."""
     import matplotlib  # noqa: PLC0415
 
     matplotlib.use("Agg")
@@ -70,7 +72,7 @@ def figure_3_9(problem, trace: Trace, image, path, caption: str) -> Path:
     """The camera image, the ground truth, and CQP's labelling at iterations 0 (unaries), 1…8 and the last."""
     from matplotlib.patches import Patch  # noqa: PLC0415
 
-    plt = _pyplot()
+    plt = pyplot()
     last = len(trace.labels) - 1
     panels = [("image", image), ("ground truth (superpixel majority)", painted(problem, problem.gt))]
     panels += [(f"iteration {k}" + (" (normalised unaries)" if k == 0 else ""), painted(problem, trace.labels[k]))
@@ -88,12 +90,12 @@ def figure_3_9(problem, trace: Trace, image, path, caption: str) -> Path:
                   loc="lower center", ncol=len(CLASS_NAMES), fontsize=8)
     figure.suptitle(caption, fontsize=10)
     figure.tight_layout(rect=(0, 0.04, 1, 0.96))
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def figure_3_10(trace: Trace, path, caption: str) -> Path:
     """J(μ) of the relaxation and the discrete constrained objective of its argmax, against iterations."""
-    plt = _pyplot()
+    plt = pyplot()
     figure, ax = plt.subplots(figsize=(7, 4))
     ax.plot(range(len(trace.relaxed)), trace.relaxed, marker=".", label="relaxed J(μ) (Eq. 3.17)")
     ax.plot(range(len(trace.discrete)), trace.discrete, marker=".", label="objective of the argmax labelling")
@@ -103,7 +105,7 @@ def figure_3_10(trace: Trace, path, caption: str) -> Path:
     ax.grid(alpha=0.3)
     ax.legend()
     figure.tight_layout()
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def write_trace_data(trace: Trace, problem, path, about: dict) -> Path:
@@ -119,7 +121,7 @@ def write_trace_data(trace: Trace, problem, path, about: dict) -> Path:
 
 def grid_figure(curves: dict, chosen: dict, path, caption: str) -> Path:
     """Mean training-world F1 against the pairwise weight, one line per method, its chosen weight marked."""
-    plt = _pyplot()
+    plt = pyplot()
     figure, ax = plt.subplots(figsize=(8, 4.5))
     for method, points in curves.items():
         weights = sorted(points)
@@ -133,7 +135,7 @@ def grid_figure(curves: dict, chosen: dict, path, caption: str) -> Path:
     ax.grid(alpha=0.3, which="both")
     ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5))
     figure.tight_layout()
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def figure_3_12(folder, sizes, repeats: int, general_budget: float) -> Path:
