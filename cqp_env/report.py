@@ -19,7 +19,8 @@ import numpy as np
 import learners
 from cqp_env.classes import CLASS_NAMES, N_CLASSES
 from cqp_env.metrics import student_interval
-from cqp_env.runner import learner_slug, read_csv, write_text_atomic
+from cqp_env.runner import learner_slug, read_csv
+from cqp_env.storage import atomic_open, write_text_atomic
 
 ORACLE_PREFIX = "oracle__"  # oracle files (cqp-env oracle) lie beside the runs: <scenario>/oracle[__k=v]__seed<k>.json
 UNARY_COLUMNS = [f"theta_{i}" for i in range(N_CLASSES)]
@@ -190,10 +191,7 @@ def plot_regret(learners: dict, oracles: dict, switches, path):
     ax.set_ylabel("Σ (oracle − learner accuracy)")
     ax.set_title(f"Cumulative regret to the hindsight oracle ({_over_seeds(len(r) for r in learners.values())})",
                  fontsize=10)
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save_plot(fig, ax, path)
 
 
 def _mean_over_seeds(runs, column):
@@ -218,11 +216,8 @@ def plot_accuracy(learners: dict, switches, path):
         _mark_switches(ax, switches)
         ax.set_ylabel("accuracy")
         ax.set_title(f"Per-frame accuracy, {title} ({_over_seeds(len(r) for r in learners.values())})", fontsize=10)
-    axes[0].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     axes[-1].set_xlabel("frame")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save_plot(fig, axes[0], path)
 
 
 def plot_theta(learner: str, runs, switches, path):
@@ -237,11 +232,8 @@ def plot_theta(learner: str, runs, switches, path):
         _mark_switches(ax, switches)
         ax.set_ylabel("θ")
         ax.set_title(f"{learner}: {title} parameters (seed {runs[0][0]['seed']})", fontsize=10)
-    axes[0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     axes[1].set_xlabel("frame")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save_plot(fig, axes[0], path, legend_size=7)
 
 
 def plot_recovery(learners: dict, switches, recovery_frames, path):
@@ -264,9 +256,18 @@ def plot_recovery(learners: dict, switches, recovery_frames, path):
     ax.set_ylabel("accuracy")
     ax.set_title(f"First {recovery_frames} frames after a switch ({_over_seeds(len(r) for r in learners.values())})",
                  fontsize=10)
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    _save_plot(fig, ax, path)
+
+
+def _save_plot(fig, legend_axes, path, legend_size=8):
+    """The legend right of `legend_axes`, then the figure as a PNG written atomically (a report never leaves a
+    half-written plot), and closed."""
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    legend_axes.legend(fontsize=legend_size, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_open(path) as handle:
+        fig.savefig(handle, format="png", dpi=110)
     plt.close(fig)
 
 

@@ -25,7 +25,7 @@ def run_key(env, learner, seed: int) -> dict:
     (a SegmentationStream, not yet reset) with run seed `seed`."""
     scenario = env.scenario
     stream = ScenarioStream(scenario, run_seed=int(seed))
-    segments = [_segment_fields(segment, stream.source_key(k)) for k, segment in enumerate(scenario.segments)]
+    segments = [_segment_fields(segment, key) for segment, key in zip(scenario.segments, stream.source_keys)]
     fields = {
         "segments": segments,
         "recovery_frames": scenario.recovery_frames,

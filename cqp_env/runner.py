@@ -162,7 +162,10 @@ def _set_aside(task: RunTask, folder: Path, reason: str):
 
 
 def is_finished(task: RunTask) -> bool:
-    """Whether the task's result exists and is current (a stale or corrupt one is set aside)."""
+    """Whether the task's result exists and is current (a stale or corrupt one is set aside); the key is only
+    computed when there is a result to compare it with."""
+    if not task.summary_path.exists():
+        return False
     spec = load_scenario(task.scenario)
     _, _, key = _run_setup(spec, task)
     return finished_summary(task, key["digest"]) is not None

@@ -74,9 +74,11 @@ class ScenarioStream:
         self.world_seeds = scenario.world_seeds(run_seed)  # of each segment
         self.cache_dir = Path(cache_dir).expanduser() if cache_dir else default_cache_dir()
         # (segment, kitti spec, stand-in spec) of each segment whose KITTI drive is absent, warned once per process
+        # (spec, world seed) each segment reads, resolved once: a KITTI drive is looked for on disk here, not per frame
+        self.source_keys = tuple(self._resolve_source(k) for k in range(len(scenario.segments)))
         self.substitutions = []
         for k, segment in enumerate(scenario.segments):
-            if segment.kind == "kitti" and self.source_key(k)[0] == segment.stand_in:
+            if segment.kind == "kitti" and self.source_keys[k][0] == segment.stand_in:
                 warn_stand_in(segment)
                 self.substitutions.append((segment.name, str(segment.spec), str(segment.stand_in)))
         # (spec, world seed) -> FrameSource; they do not depend on the run seed, so streams may share them
@@ -150,9 +152,9 @@ class ScenarioStream:
     def _source(self, k: int):
         """The FrameSource of segment k; segments reading the same source in the same world share one."""
         segment = self.scenario.segments[k]
-        key = self.source_key(k)
+        key = self.source_keys[k]
         if key not in self._sources:
-            readers = [i for i in range(len(self.scenario.segments)) if self.source_key(i) == key]
+            readers = [i for i, other in enumerate(self.source_keys) if other == key]
             needed = max(self._frames_needed(i) for i in readers)
             self._sources[key] = FrameSource(key[0], frames=needed, seed=key[1], cache_dir=self.cache_dir)
         source = self._sources[key]
@@ -161,7 +163,7 @@ class ScenarioStream:
                              f"the scenario asks for frames up to {segment.stop}")
         return source
 
-    def source_key(self, k: int):
+    def _resolve_source(self, k: int):
         """(spec, world seed) that segment k reads: a KITTI drive by its folder, or its stand-in when the
         drive is absent; None for random problems."""
         segment = self.scenario.segments[k]
