@@ -8,7 +8,7 @@ import sys
 import warnings
 
 from cqp_env.commands import (compare, demo, oracle, prepare, report, reproduce, run, sweep, synth, train,
-                              train_fcn, tune_loss)
+                              train_fcn, tune_learners, tune_loss)
 from cqp_env.sources.spec import KITTI_ROOT_VARIABLE
 from cqp_env.workers import raise_interrupt
 
@@ -26,6 +26,7 @@ COMMANDS = {
     "demo": demo,
     "compare": compare,
     "tune-loss": tune_loss,
+    "tune-learners": tune_learners,
 }
 
 

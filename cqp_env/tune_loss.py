@@ -54,6 +54,8 @@ THESIS_LEARNER = {"lr": 0.037, "delta": 0.002, "v": 10}  # Algorithm 6's η, the
 CHOOSE_SEEDS = tuple(range(10, 18))  # worlds 1100–1179 of the training range
 SCORE_SEEDS = tuple(range(20, 28))   # worlds 1200–1279, held out from the search
 STUDY = "tune-loss"
+# the hyperparameter that sets the step of a learner without `lr`: COCOB's bet cap α, vSGD's rate cap
+RATE_KEYS = {"cocob": "alpha", "vsgd": "lr_max"}
 _ENVS = {}  # (scenario file, name, worlds, cache folder) -> SegmentationStream, per process
 
 
@@ -102,8 +104,8 @@ class LossSearch:
 
 class LearnerSearch:
     """A learner's own rate (and adagrad-reset's δ and v) under a fixed loss, from the learner's defaults:
-    DESIGN's fair comparisons give every learner the same budget under each loss. The rate is searched over
-    [default/30, default·30] on a log scale."""
+    DESIGN's fair comparisons give every learner the same budget under each loss. The rate (`RATE_KEYS`) is
+    searched over [default/30, default·30] on a log scale."""
 
     start = "defaults"
 
@@ -113,25 +115,26 @@ class LearnerSearch:
         if learner not in learners.available():
             raise ValueError(f"--learner {learner!r}: unknown learner; available: {', '.join(learners.available())}")
         self.defaults = learners.make(learner).hyper
-        if "lr" not in self.defaults:
-            raise ValueError(f"--learner {learner!r} has no rate `lr` to tune (its hyperparameters: "
+        self.rate = RATE_KEYS.get(learner, "lr")
+        if self.rate not in self.defaults:
+            raise ValueError(f"--learner {learner!r} has no rate to tune (its hyperparameters: "
                              f"{', '.join(self.defaults) or 'none'})")
         self.learner, self.loss = learner, resolve_loss(loss)
         self.attributes = {"learner": learner, "loss": self.loss.name, "loss_digest": self.loss.digest}
 
     def first(self) -> dict:
-        return {k: self.defaults[k] for k in ("lr", "delta", "v") if k in self.defaults}
+        return {k: self.defaults[k] for k in (self.rate, "delta", "v") if k in self.defaults}
 
     def suggest(self, trial) -> dict:
-        rate = (self.defaults["lr"] / 30, self.defaults["lr"] * 30)
+        rate = (self.defaults[self.rate] / 30, self.defaults[self.rate] * 30)
         if self.learner == LEARNER:
             _suggest_reset_rule(trial, rate)
         else:
-            trial.suggest_float("lr", *rate, log=True)
+            trial.suggest_float(self.rate, *rate, log=True)
         return trial.params
 
     def setting(self, params: dict) -> Setting:
-        return Setting(self.loss.weights, _learner_spec(self.learner, params))
+        return Setting(self.loss.weights, _learner_spec(self.learner, params, self.rate))
 
 
 def _suggest_reset_rule(trial, rate):
@@ -141,9 +144,9 @@ def _suggest_reset_rule(trial, rate):
     trial.suggest_int("v", *RANGES["v"])
 
 
-def _learner_spec(name: str, params: dict) -> str:
-    """NAME:lr=…[,delta=…,v=…] from a trial's parameters."""
-    spec = f"{name}:lr={params['lr']:.6g}"
+def _learner_spec(name: str, params: dict, rate: str = "lr") -> str:
+    """NAME:RATE=…[,delta=…,v=…] from a trial's parameters."""
+    spec = f"{name}:{rate}={params[rate]:.6g}"
     if "delta" in params:
         spec += f",delta={params['delta']:.6g},v={int(params['v'])}"
     return spec

@@ -13,17 +13,18 @@ REPO = Path(__file__).resolve().parent.parent
 
 # DESIGN's order, bottom first; a module belongs to the longest prefix that names it. Modules DESIGN does not
 # name sit where their imports and importers put them: workers (process helpers) at the bottom, loss_file (the
-# named losses, LossWeights from the crf) with the crf, run_key (what a result is keyed by) beside the env,
-# tune_loss (a search over runs) with the runner, reproduce (the thesis's tables and figures) with report.
+# named losses, LossWeights from the crf) and learner_specs (the learners tuned under them) with the crf,
+# run_key (what a result is keyed by) beside the env, tune_loss and tune_learners (searches over runs) with the
+# runner, reproduce (the thesis's tables and figures) with report.
 LAYERS = (
     ("cqp_env", "cqp_env.classes", "cqp_env.storage", "cqp_env.metrics", "cqp_env.problem", "cqp_env.workers"),
     ("cqp_env.sources",),
     ("cqp_env.perception",),
-    ("cqp_env.crf", "cqp_env.loss_file"),
+    ("cqp_env.crf", "cqp_env.loss_file", "cqp_env.learner_specs"),
     ("cqp_env.scenarios",),
     ("cqp_env.frame_sources", "cqp_env.stream", "cqp_env.env", "cqp_env.run_key"),
     ("cqp_env.oracle", "cqp_env.wrappers"),
-    ("cqp_env.runner", "cqp_env.tune_loss"),
+    ("cqp_env.runner", "cqp_env.tune_loss", "cqp_env.tune_learners"),
     ("cqp_env.report", "cqp_env.testing", "cqp_env.reproduce"),
     ("cqp_env.commands", "cqp_env.cli"),
 )

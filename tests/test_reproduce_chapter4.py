@@ -11,6 +11,7 @@ from cqp_env.oracle import OracleBudget
 from cqp_env.reproduce import chapter4
 from cqp_env.reproduce.index import write_index
 from cqp_env.reproduce.leaderboard import winner_sentence
+from cqp_env.runner import learner_slug
 
 DRIVE = """name: tiny_drive
 segments:
@@ -30,6 +31,21 @@ recovery_frames: 3
 """
 LOSSES = ("thesis", "thesis-per-step")
 BOARD = ("frozen", "adagrad-reset", "sgd")
+TUNED_SGD = "sgd:lr=0.05"  # the leaderboard's sgd under `thesis`, as if `cqp-env tune-learners` had chosen it
+
+
+def _specs_file(root):
+    """A learner-spec file: sgd tuned under `thesis`; an entry under `thesis-per-step` whose weights have changed
+    since (a stale digest), which the leaderboard must ignore."""
+    import yaml
+
+    from cqp_env.loss_file import resolve_loss
+
+    path = root / "learners.yaml"
+    path.write_text(yaml.safe_dump({"losses": {
+        "thesis": {"digest": resolve_loss("thesis").digest, "learners": {"sgd": {"spec": TUNED_SGD}}},
+        "thesis-per-step": {"digest": "0" * 16, "learners": {"sgd": {"spec": "sgd:lr=0.5"}}}}}))
+    return str(path)
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +56,7 @@ def reproduced(tmp_path_factory):
     config = chapter4.Chapter4Config(
         run_seeds=(0, 1), losses=LOSSES, drives=(("0093", str(root / "drive.yaml")), ("0038", str(root / "drive.yaml"))),
         switch=str(root / "switch.yaml"), recovery_frames=3, b_values=(1, 2), leaderboard=(str(root / "switch.yaml"),),
-        leaderboard_learners=BOARD, final_frames=2,
+        leaderboard_learners=BOARD, final_frames=2, specs_file=_specs_file(root),
         oracle_budget=OracleBudget(fit_frames=3, batch=2, steps=3, checkpoints=1, restarts=0))
     out = root / "out"
     markdown = chapter4.reproduce(out / "chapter4", config, workers=1, progress=False)
@@ -53,8 +69,8 @@ def _runs(out, scenario, learner, loss):
     summaries, frames = [], []
     for seed in (0, 1):
         stem = folder / f"{learner}__loss={loss}__seed{seed}"
-        summaries.append(json.loads(stem.with_suffix(".json").read_text()))
-        with open(stem.with_suffix(".csv"), newline="") as handle:
+        summaries.append(json.loads(stem.with_name(stem.name + ".json").read_text()))  # a spec's dots are no suffix
+        with open(stem.with_name(stem.name + ".csv"), newline="") as handle:
             frames.append(list(csv.DictReader(handle)))
     return summaries, frames
 
@@ -90,6 +106,11 @@ def test_layout_and_schema(reproduced):
     assert set(b["losses"]["thesis"]["B"]) == {"1", "2"}
     board = json.loads((out / "leaderboard.json").read_text())
     assert set(board["scenarios"]["tiny_switch"]["losses"]["thesis"]) == set(BOARD)
+    assert board["leaderboard_specs"] == {"thesis": {"frozen": "frozen", "adagrad-reset": "adagrad-reset",
+                                                     "sgd": TUNED_SGD},
+                                          "thesis-per-step": {name: name for name in BOARD}}
+    text = (out / "leaderboard.md").read_text()
+    assert f"chose with one budget for all: `{TUNED_SGD}`" in text and "none was tuned under it" in text
     index = (out / "index.html").read_text()
     assert "chapter4/table_4_2.md" in index and "chapter4/figure_4_9.png" in index and "leaderboard.md" in index
     assert ".runs" not in index
@@ -125,7 +146,7 @@ def test_relative_accuracy_and_regret_recomputed(reproduced):
         assert series["mean"] == pytest.approx(gains.mean(axis=0).tolist())
         assert series["mean_gain"] == pytest.approx(gains.mean())
         assert series["positive_share"] == pytest.approx(float(np.mean(gains > 0)))
-        _, runs = _runs(out, "tiny_switch", "sgd", loss)
+        _, runs = _runs(out, "tiny_switch", learner_slug(TUNED_SGD) if loss == "thesis" else "sgd", loss)
         regrets = []
         for seed, frames in enumerate(runs):
             oracle = json.loads((out / "chapter4" / ".runs" / "tiny_switch" / f"oracle__loss=thesis__seed{seed}.json")
@@ -158,6 +179,9 @@ def test_a_loss_file_tuned_with_adagrad_reset_runs_online_and_partial_cqp_with_t
     assert chapter4.role_learners(str(path)) == {"fixed": "frozen", "online": spec,
                                                   "partial": "partial:inner=adagrad-reset,lr=0.05,delta=0.01,v=3"}
     assert chapter4.role_learners("thesis") == chapter4.LEARNERS
+    tuned = "adagrad-reset:lr=0.02,delta=0.001,v=5"
+    assert chapter4.role_learners(str(path), {"adagrad-reset": tuned, "sgd": "sgd:lr=1"}) == {
+        "fixed": "frozen", "online": tuned, "partial": "partial:inner=adagrad-reset,lr=0.02,delta=0.001,v=5"}
 
 
 def test_frames_cut_every_segment_and_bound_the_window():

@@ -4,7 +4,9 @@ import pytest
 import yaml
 
 from cqp_env.cli import main
+from cqp_env.learner_specs import read_learner_specs, tuned_specs
 from cqp_env.loss_file import read_loss_file, resolve_loss
+from cqp_env.tune_learners import tunable
 from cqp_env.tune_loss import LearnerSearch, LossSearch, score, training_scenarios, tune
 
 TRAINING = {"name": "training_tiny", "worlds": "training", "env": {"B": 3},
@@ -54,8 +56,39 @@ def test_a_learner_gets_the_same_budget_for_its_own_rate_under_a_fixed_loss(trai
     assert record["defaults_value"] == pytest.approx(defaults, abs=1e-12) and record["best_value"] >= defaults
     assert written["learner"].startswith("adagrad:lr=") and written["loss"]["name"] == "thesis-per-step"
     assert set(record["space"]) == {"lr"} and record["space"]["lr"][:2] == pytest.approx([0.037 / 30, 0.037 * 30])
-    assert main(["tune-loss", "--scenario", str(training), "--out", str(out), "--learner", "cocob",
+    assert main(["tune-loss", "--scenario", str(training), "--out", str(out), "--learner", "frozen",
                  "--loss", "thesis"]) == 2
+
+
+def test_learners_without_lr_tune_the_hyperparameter_that_sets_their_step():
+    cocob, vsgd = LearnerSearch("cocob", "thesis"), LearnerSearch("vsgd", "thesis")
+    assert cocob.first() == {"alpha": 100.0} and vsgd.first() == {"lr_max": 1.0}
+    assert cocob.setting({"alpha": 12.5}).learner == "cocob:alpha=12.5"
+    assert "frozen" not in tunable() and {"cocob", "vsgd", "sgd", "adagrad-reset"} <= set(tunable())
+
+
+def test_tune_learners_gives_each_learner_one_budget_gathers_the_specs_and_reads_finished_searches_back(
+        training, tmp_path):
+    out = tmp_path / "tuned"
+    args = ["tune-learners", "--scenario", str(training), "--out", str(out), "--loss", "thesis", "--learner", "sgd",
+            "--learner", "cocob", "--trials", "2", "--workers", "1", "--choose", "0-1", "--score", "2"]
+    assert main(args) == 0
+    specs = tuned_specs("thesis", out / "learners.yaml")
+    for name in ("sgd", "cocob"):
+        record = yaml.safe_load((out / "thesis" / f"{name}.yaml").read_text())
+        assert specs[name] == record["learner"] and record["provenance"]["trials"]["complete"] == 2
+    assert specs["cocob"].startswith("cocob:alpha=") and tuned_specs("tuned", out / "learners.yaml") == {}
+    searched = (out / "thesis" / "sgd.yaml").stat().st_mtime_ns
+    assert main(args) == 0  # finished with the same budget and seeds: read back, not searched again
+    assert (out / "thesis" / "sgd.yaml").stat().st_mtime_ns == searched
+    data = read_learner_specs(out / "learners.yaml")
+    data["losses"]["thesis"]["digest"] = "0" * 16  # the loss's weights changed since: its specs are stale
+    (out / "learners.yaml").write_text(yaml.safe_dump(data))
+    assert tuned_specs("thesis", out / "learners.yaml") == {}
+    (out / "learners.yaml").write_text("losses: {thesis: {learners: {}}}")
+    with pytest.raises(ValueError, match=r"learners.yaml: losses.thesis must hold `digest` and `learners`"):
+        tuned_specs("thesis", out / "learners.yaml")
+    assert main([*args[:-2], "--learner", "frozn"]) == 2
 
 
 def _best_params(out):

@@ -9,25 +9,36 @@ HELP = ("search the loss weights and adagrad-reset's lr, delta, v on training wo
 
 
 def configure(parser):
-    parser.add_argument("--scenario", action="append", required=True, metavar="TRAINING_SCENARIO",
-                        help="training scenario YAML (repeatable), e.g. scenarios/training/drives_switch.yaml")
+    add_search_options(parser, choose="10-17", score="20-27")
     parser.add_argument("--out", required=True,
                         help="loss file to write (with --learner: the learner's chosen spec); the search journal "
                              "is <out>.journal")
     parser.add_argument("--learner", metavar="NAME",
-                        help="tune this learner's lr (adagrad-reset: lr, delta, v) under --loss instead of the loss")
+                        help="tune this learner's rate (lr; cocob alpha, vsgd lr_max; adagrad-reset lr, delta, v) "
+                             "under --loss instead of the loss")
     parser.add_argument("--loss", metavar="LOSS", help="with --learner: thesis, thesis-per-step, tuned or a loss file")
     parser.add_argument("--trials", type=int, default=200, help="finished trials to reach (default 200)")
-    parser.add_argument("--workers", type=int, default=2, help="trials evaluated at once (default 2)")
     parser.add_argument("--worlds", metavar="RANGE",
                         help="range of world seeds (training; default: the scenarios' own worlds:)")
-    parser.add_argument("--choose", default="10-17", metavar="K-K",
-                        help="run seeds the search chooses on (default 10-17: training worlds 1100-1179)")
-    parser.add_argument("--score", default="20-27", metavar="K-K",
-                        help="held-out run seeds the choice is scored on (default 20-27: worlds 1200-1279)")
     parser.add_argument("--timeout", type=float, metavar="SECONDS",
                         help="start no new trial after this many seconds (a rerun resumes the search)")
     parser.add_argument("--sampler-seed", type=int, default=0, help="seed of the TPE sampler (default 0)")
+
+
+def add_search_options(parser, choose: str, score: str):
+    """The options every search on training worlds takes: scenarios, workers, choosing and held-out run seeds,
+    the frame cache and the KITTI root."""
+    parser.add_argument("--scenario", action="append", required=True, metavar="TRAINING_SCENARIO",
+                        help="training scenario YAML (repeatable), e.g. scenarios/training/drives_switch.yaml")
+    parser.add_argument("--workers", type=int, default=2, help="trials evaluated at once (default 2)")
+    first, last = (int(k) for k in choose.split("-"))
+    parser.add_argument("--choose", default=choose, metavar="K-K",
+                        help=f"run seeds the search chooses on (default {choose}: training worlds "
+                             f"{1000 + 10 * first}-{1000 + 10 * last + 9})")
+    first, last = (int(k) for k in score.split("-"))
+    parser.add_argument("--score", default=score, metavar="K-K",
+                        help=f"held-out run seeds the choice is scored on (default {score}: worlds "
+                             f"{1000 + 10 * first}-{1000 + 10 * last + 9})")
     parser.add_argument("--cache", help="folder for prepared frames (default $CQP_ENV_CACHE or ~/.cache/cqp-env)")
     add_kitti_option(parser)
 

@@ -5,8 +5,9 @@ switch) and 4.10 (sensitivity to B), each under every loss named with the hindsi
 thesis's numbers beside ours; and the leaderboard of every learner on the switch scenarios.
 
 Fixed CQP is the learner `frozen`, online CQP `adagrad-reset` (Algorithm 6), partial online CQP
-`partial:inner=adagrad-reset` (under a loss file tuned with an ADAGRAD-with-reset spec, that spec:
-`role_learners`); the leaderboard runs every learner with its defaults under every loss. Run seed k is evaluation
+`partial:inner=adagrad-reset`, each with the ADAGRAD-with-reset spec tuned under the loss (`role_learners`); the
+leaderboard runs every learner with the spec `cqp-env tune-learners` chose for it under each loss (the same
+budget for all, cqp_env/losses/learners.yaml), or with its defaults where none was tuned. Run seed k is evaluation
 world 3000 + 10·k + i of segment i. Everything runs as one resumable sweep under DIR/chapter4/.runs/ (the runner
 keys and keeps finished runs), then the oracles.
 """
@@ -50,6 +51,7 @@ class Chapter4Config:
     leaderboard_learners: tuple | None = None  # None: every learner in learners.available()
     final_frames: int = 10               # the leaderboard's final accuracy: mean over the stream's last frames
     oracle_budget: OracleBudget = field(default_factory=OracleBudget)
+    specs_file: str | None = None        # the learners' tuned specs (None: cqp_env/losses/learners.yaml)
 
     def with_run_seeds(self, seeds) -> "Chapter4Config":
         """The same configuration on other evaluation worlds."""
@@ -82,12 +84,38 @@ def available_losses(losses) -> tuple:
                   "(`cqp-env tune-loss` writes it)." if left else "")
 
 
-def role_learners(loss: str) -> dict:
-    """Fixed, online and partial CQP's learner specs under `loss`: a loss file whose provenance names the
-    ADAGRAD-with-reset spec it was tuned with (`cqp-env tune-loss`) runs online and partial CQP with that spec."""
+def board_specs(loss: str, config: Chapter4Config) -> dict:
+    """{learner: spec} the leaderboard runs under `loss`: the tuned spec where `cqp-env tune-learners` chose one
+    under this loss, else the learner's name (its defaults)."""
+    import learners  # noqa: PLC0415
+
+    from cqp_env.learner_specs import LEARNERS_PATH, tuned_specs  # noqa: PLC0415
+
+    tuned = tuned_specs(loss, config.specs_file or LEARNERS_PATH)
+    return {name: tuned.get(name, name) for name in config.leaderboard_learners or learners.available()}
+
+
+def specs_sentence(specs: dict) -> str:
+    """Which hyperparameters the leaderboard's learners ran with under each loss."""
+    words = []
+    for loss, by_learner in specs.items():
+        tuned = [spec for name, spec in by_learner.items() if spec != name]
+        words.append(f"Under the {loss} loss, " + (
+            f"the learners ran with the specs `cqp-env tune-learners` chose with one budget for all: "
+            f"{', '.join(f'`{t}`' for t in tuned)}; any other with its defaults." if tuned else
+            "every learner ran with its default hyperparameters (none was tuned under it)."))
+    return " ".join(words)
+
+
+def role_learners(loss: str, specs: dict | None = None) -> dict:
+    """Fixed, online and partial CQP's learner specs under `loss`: ADAGRAD-with-reset's tuned spec among `specs`
+    (the leaderboard's), else the one named in the loss file's provenance (`cqp-env tune-loss`), else its defaults;
+    partial CQP runs the same rule on its partial updates."""
     from cqp_env.loss_file import resolve_loss  # noqa: PLC0415
 
-    tuned = resolve_loss(loss).provenance.get("learner")
+    tuned = (specs or {}).get(LEARNERS["online"])
+    if tuned in (None, LEARNERS["online"]):
+        tuned = resolve_loss(loss).provenance.get("learner")
     name, _, hyper = tuned.partition(":") if isinstance(tuned, str) else ("", "", "")
     if name != LEARNERS["online"]:
         return dict(LEARNERS)
@@ -119,8 +147,6 @@ class Plan:
 
 def plan(config: Chapter4Config, losses, out) -> Plan:
     """Cut every scenario under `out`/.scenarios/ and name the runs of every item."""
-    import learners  # noqa: PLC0415
-
     folder = Path(out) / ".scenarios"
     seeds = tuple(config.run_seeds)
     drives = {d: cut_scenario(_path(p), folder, config.drive_frames) for d, p in config.drives}
@@ -131,7 +157,8 @@ def plan(config: Chapter4Config, losses, out) -> Plan:
     switch = board[load_scenario(_path(config.switch)).name]
     runs = {}
     for loss in losses:
-        roles = role_learners(loss)
+        specs = board_specs(loss, config)
+        roles = role_learners(loss, specs)
         for d, path in drives.items():
             for role in ("fixed", "online"):
                 runs[("drive", d, role, loss)] = Runs(path, roles[role], env_options(loss), seeds)
@@ -143,8 +170,8 @@ def plan(config: Chapter4Config, losses, out) -> Plan:
             extra = {} if int(b) == own_b else {"B": int(b)}
             runs[("B", int(b), loss)] = Runs(b_path, roles["online"], env_options(loss, **extra), seeds)
         for name, path in board.items():
-            for learner in config.leaderboard_learners or learners.available():
-                runs[("board", name, learner, loss)] = Runs(path, learner, env_options(loss), seeds)
+            for learner, spec in specs.items():
+                runs[("board", name, learner, loss)] = Runs(path, spec, env_options(loss), seeds)
     return Plan(drives, board, switch, runs)
 
 
@@ -183,7 +210,8 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
 
     base = WORLD_RANGES["evaluation"]
     provenance = {"seeds": seeds, "loss_names": list(losses), "note": note,
-                  "learners": {loss: role_learners(loss) for loss in losses}, "config": json_safe(dataclasses.asdict(config)),
+                  "learners": {loss: role_learners(loss, board_specs(loss, config)) for loss in losses},
+                  "leaderboard_specs": {loss: board_specs(loss, config) for loss in losses}, "config": json_safe(dataclasses.asdict(config)),
                   "interval": "Student-t 95 % over run seeds (one evaluation world each); differences paired by world"}
 
     def about(scenario, extra="", thesis=True):
@@ -243,17 +271,14 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
     markdown = "\n\n".join(sections)
     write_text_atomic(out / "README.md", "# Chapter 4 regenerated\n\n" + (note + "\n\n" if note else "") + markdown + "\n")
 
-    import learners  # noqa: PLC0415
-
-    names = config.leaderboard_learners or learners.available()
-    board = leaderboard({n: {loss: {learner: get(("board", n, learner, loss)) for learner in names} for loss in losses}
-                         for n in plan_.board}, {n: oracles(p) for n, p in plan_.board.items()}, config.final_frames)
+    specs = provenance["leaderboard_specs"]
+    board = leaderboard({n: {loss: {learner: get(("board", n, learner, loss)) for learner in specs[loss]}
+                             for loss in losses} for n in plan_.board},
+                        {n: oracles(p) for n, p in plan_.board.items()}, config.final_frames)
     board_out = Path(board_out) if board_out is not None else out.parent
     text = leaderboard_markdown(board, "\n".join(f"- {about(p, thesis=False)}" for p in plan_.board.values())
         + f"\n\nFinal accuracy: mean over the last {config.final_frames} frames; "
-        "regret: Σ over frames of (oracle − learner accuracy). Every learner runs with its default hyperparameters "
-        "under every loss (the same tuning budget, none, for all). "
-        + note)
+        "regret: Σ over frames of (oracle − learner accuracy). " + specs_sentence(specs) + " " + note)
     write_item(board_out, "leaderboard", {"scenarios": board, **provenance}, "# Leaderboard\n\n" + text)
     return markdown + "\n\n## Leaderboard\n\n" + text
 
