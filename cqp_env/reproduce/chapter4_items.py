@@ -286,9 +286,10 @@ def figure_4_10(b_runs: dict, fixed_runs: dict, oracles) -> dict:
     for loss, entry in data["losses"].items():
         f1 = {b: r["macro_f1"] for b, r in entry["B"].items()}
         large = [v for b, v in f1.items() if int(b) >= 10 and v is not None]
-        spread = f"{100 * (max(large) - min(large)):.1f}" if len(large) > 1 else "n/a"
+        spread = (f" (spread over B ≥ 10: {100 * (max(large) - min(large)):.1f} points)" if len(large) > 1
+                  else " (one B ≥ 10 ran: no spread to measure)")
         words.append(f"under the {loss} loss F1 is " + ", ".join(f"{_num(v)} at B = {b}" for b, v in f1.items())
-                     + f" (spread over B ≥ 10: {spread} points)")
+                     + spread)
     data["agreement"] = "The thesis finds the quality stable for B ≥ 10; here " + "; ".join(words) + "."
     return data
 
