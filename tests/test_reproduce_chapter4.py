@@ -199,3 +199,15 @@ def test_a_bad_chapter_4_option_stops_reproduce_before_any_work(tmp_path, capsys
     assert cli.main(["reproduce", *option, "--out", str(tmp_path / "out")]) == 2
     assert "cqp-env reproduce:" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_the_command_line_sets_frames_and_the_oracle_budget_of_either_configuration():
+    from cqp_env.cli import build_parser
+    from cqp_env.commands.reproduce import _chapter4_config
+
+    args = build_parser().parse_args(["reproduce", "--chapter", "4", "--frames", "20", "--oracle-budget", "quick"])
+    config = _chapter4_config(args, chapter4)
+    assert config.oracle_budget == chapter4.QUICK.oracle_budget and config.b_values == chapter4.FULL.b_values
+    assert config.leaderboard == chapter4.FULL.leaderboard and config.drive_frames == 20
+    quick = _chapter4_config(build_parser().parse_args(["reproduce", "--quick", "--oracle-budget", "full"]), chapter4)
+    assert quick.oracle_budget == chapter4.FULL.oracle_budget and quick.run_seeds == (0, 1)

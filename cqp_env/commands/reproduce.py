@@ -28,6 +28,9 @@ def configure(parser):
     parser.add_argument("--frames", type=int, metavar="N",
                         help="Chapter 4: frames per segment of every scenario, Figure 4.9's window at most N "
                              "(default: quick 4, full the scenarios' own)")
+    parser.add_argument("--oracle-budget", choices=("quick", "full"),
+                        help="Chapter 4: how hard the hindsight oracles search (default: quick with --quick, else "
+                             "full; quick is 30 Adam steps from Θ = 1, so its headroom is a lower bound)")
     parser.add_argument("--backend", choices=("local", "ray"), default="local", help="Chapter 4: sweep backend")
     parser.add_argument("--workers", type=int, default=2,
                         help="worker processes (Chapter 3: worlds evaluated at once; Chapter 4: the sweep's)")
@@ -53,7 +56,8 @@ def run(args) -> int:
 
 
 def _chapter4_config(args, chapter4):
-    """Chapter 4's configuration from --quick, --seeds, --losses and --frames; a bad one is a ValueError."""
+    """Chapter 4's configuration from --quick, --seeds, --losses, --frames and --oracle-budget; a bad one is a
+    ValueError."""
     from cqp_env.loss_file import resolve_loss  # noqa: PLC0415
 
     config = chapter4.QUICK if args.quick else chapter4.FULL
@@ -66,4 +70,7 @@ def _chapter4_config(args, chapter4):
         config = dataclasses.replace(config, losses=tuple(args.losses))
     if args.frames is not None:
         config = config.with_frames(args.frames)
+    if args.oracle_budget is not None:
+        budget = (chapter4.QUICK if args.oracle_budget == "quick" else chapter4.FULL).oracle_budget
+        config = dataclasses.replace(config, oracle_budget=budget)
     return config
