@@ -160,7 +160,8 @@ def test_winner_sentence_names_the_winner_margin_and_headroom():
     sentence = winner_sentence({"frozen": 0.80, "adagrad": 0.83, "sgd": 0.70}, 0.06)
     assert sentence.startswith("adagrad recovered best (0.830")
     assert "3.0 points ahead of frozen" in sentence and "6.0 points above the frozen Θ" in sentence
-    assert "took 50% of that headroom" in sentence
+    assert "took 50% of that headroom." in sentence
+    assert "took 150% of that headroom (more than all" in winner_sentence({"frozen": 0.80, "adagrad": 0.83}, 0.02)
     assert "headroom is unknown" in winner_sentence({"frozen": 0.8, "sgd": 0.7}, None)
     third = winner_sentence({"frozen": 0.80, "adagrad": 0.83, "sgd": 0.82}, 0.06)
     assert "1.0 points ahead of sgd, +3.0 against the frozen Θ" in third

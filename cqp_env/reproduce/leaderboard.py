@@ -67,7 +67,8 @@ def winner_sentence(recovery: dict, room, context: str = "") -> str:
     elif "frozen" in recovery and room > 0:
         taken = (recovery[best] - recovery["frozen"]) / room
         words.append(f"; the hindsight oracle's fixed Θ is {100 * room:.1f} points above the frozen Θ after the "
-                     f"switch, so the winner took {taken:.0%} of that headroom.")
+                     f"switch, so the winner took {taken:.0%} of that headroom"
+                     + (" (more than all: a Θ that moves can beat the best fixed one)." if taken > 1 else "."))
     else:
         words.append(f"; the hindsight oracle's headroom over the frozen Θ after the switch is {100 * room:+.1f} points.")
     return "".join(words)
