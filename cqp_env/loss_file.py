@@ -17,6 +17,7 @@ the file and a digest of the weights that ran (`LossChoice.record`).
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import hashlib
 import json
 from dataclasses import dataclass, field
@@ -80,6 +81,10 @@ def resolve_loss(choice: str = "thesis", overrides: dict | None = None, base: Pa
         weights, path, provenance = BUILT_IN[choice], None, {"source": "Table 4.1 (thesis §4.4.1)"}
     else:
         file = TUNED_PATH if choice == "tuned" else Path(base or ".").expanduser() / choice
+        if choice != "tuned" and not file.exists():
+            close = difflib.get_close_matches(choice, NAMES, n=1)
+            raise ValueError(f"loss {choice!r}: no loss file {file}, and not one of {', '.join(NAMES)}"
+                             + (f" (did you mean {close[0]!r}?)" if close else ""))
         weights, provenance = read_loss_file(file)
         path = str(file)
     overrides = dict(overrides or {})

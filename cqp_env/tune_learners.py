@@ -12,7 +12,7 @@ import yaml
 from cqp_env.learner_specs import read_learner_specs
 from cqp_env.loss_file import resolve_loss
 from cqp_env.storage import write_text_atomic
-from cqp_env.tune_loss import RATE_KEYS, LearnerSearch, tune
+from cqp_env.tune_loss import RATE_KEYS, LearnerSearch, training_scenarios, tune
 
 
 def tunable() -> tuple:
@@ -38,7 +38,8 @@ def tune_learners(paths, out_dir, losses, names=None, trials: int = 12, workers:
     out_dir = Path(out_dir)
     names = tuple(names or tunable())
     choose, held_out = [int(s) for s in choose], [int(s) for s in held_out]
-    for name in names:  # a bad learner or loss is an error before any search starts
+    training_scenarios(paths)  # a bad scenario, learner or loss is an error before any search starts
+    for name in names:
         for loss in losses:
             LearnerSearch(name, loss)
     target = out_dir / "learners.yaml"

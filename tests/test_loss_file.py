@@ -92,7 +92,7 @@ def test_scenarios_name_their_loss_and_a_bad_one_is_an_error_naming_the_key(tmp_
     path.write_text(yaml.safe_dump(scenario(loss="thesis", loss_weights={"reg_share": "frame"})))
     with pytest.raises(ScenarioError, match=r"env.loss_weights: invalid loss .*reg_share must be one of"):
         load_scenario(path)
-    with pytest.raises(ValueError, match="SegmentationStream: loss='nowhere.yaml': nowhere.yaml: cannot read"):
+    with pytest.raises(ValueError, match="SegmentationStream: loss='nowhere.yaml': loss 'nowhere.yaml': no loss file nowhere.yaml"):
         SegmentationStream(scenario(), loss="nowhere.yaml")
 
 

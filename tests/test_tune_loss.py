@@ -124,3 +124,9 @@ def test_the_shipped_training_scenarios_see_only_training_drives_on_training_wor
         profiles = {segment.spec.argument for segment in scenario.segments}
         assert profiles <= {"drive-0048", "drive-0091", "drive-0106"}, (scenario.name, profiles)
         assert len(scenario.segments) > 1, "switches among them, so that a rate of zero does not win by default"
+
+
+def test_a_mistyped_loss_name_gets_the_names_and_a_close_match():
+    with pytest.raises(ValueError, match=r"loss 'thesiss': no loss file thesiss, and not one of thesis, "
+                                         r"thesis-per-step, tuned \(did you mean 'thesis'\?\)"):
+        resolve_loss("thesiss")
