@@ -28,7 +28,9 @@ True
 from __future__ import annotations
 
 import dataclasses
+import json
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
@@ -38,6 +40,7 @@ from cqp_env.classes import N_CLASSES, N_THETA, UNKNOWN, UNLABELLED, initial_the
 from cqp_env.crf import LossWeights, loss, loss_and_grad, solve_relaxed
 from cqp_env.env import SegmentationStream
 from cqp_env.metrics import scores
+from cqp_env.storage import write_text_atomic
 
 
 @dataclass(frozen=True)
@@ -220,6 +223,13 @@ def fit_subset(n: int, count: int) -> np.ndarray:
 def _mean(values) -> float:
     values = np.asarray(values, dtype=np.float64)
     return float(np.nanmean(values)) if np.any(np.isfinite(values)) else float("nan")
+
+
+def write_oracle_file(path, scenario, seed=0, env_options=None, cache_dir=None, budget=None, progress=True) -> dict:
+    """Fit `scenario_oracles` and write them to `path` as JSON, atomically; returns the oracle file's content."""
+    result = scenario_oracles(scenario, seed, env_options, cache_dir=cache_dir, budget=budget, progress=progress)
+    write_text_atomic(Path(path), json.dumps(result, indent=1, allow_nan=True))
+    return result
 
 
 def scenario_oracles(scenario, seed=0, env_options=None, cache_dir=None, budget=None, progress=True) -> dict:

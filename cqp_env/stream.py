@@ -73,9 +73,9 @@ class ScenarioStream:
         self.scenario, self.seed = scenario, int(seed)
         self.world_seeds = scenario.world_seeds(run_seed)  # of each segment
         self.cache_dir = Path(cache_dir).expanduser() if cache_dir else default_cache_dir()
-        # (segment, kitti spec, stand-in spec) of each segment whose KITTI drive is absent, warned once per process
         # (spec, world seed) each segment reads, resolved once: a KITTI drive is looked for on disk here, not per frame
         self.source_keys = tuple(self._resolve_source(k) for k in range(len(scenario.segments)))
+        # (segment, kitti spec, stand-in spec) of each segment whose KITTI drive is absent, warned once per process
         self.substitutions = []
         for k, segment in enumerate(scenario.segments):
             if segment.kind == "kitti" and self.source_keys[k][0] == segment.stand_in:

@@ -61,15 +61,13 @@ def _oracle(scenario, out) -> dict:
     import json  # noqa: PLC0415
 
     from cqp_env.commands.oracle import oracle_path  # noqa: PLC0415
-    from cqp_env.oracle import OracleBudget, scenario_oracles  # noqa: PLC0415
-    from cqp_env.runner import write_text_atomic  # noqa: PLC0415
+    from cqp_env.oracle import OracleBudget, write_oracle_file  # noqa: PLC0415
     from cqp_env.scenarios import load_scenario  # noqa: PLC0415
 
     spec = load_scenario(scenario)
     path = oracle_path(out, spec.name, 0)
     if not path.exists():
-        result = scenario_oracles(spec, 0, cache_dir=Path(out) / ".cache", budget=OracleBudget(**DEMO_ORACLE))
-        write_text_atomic(path, json.dumps(result, indent=1, allow_nan=True))
+        return write_oracle_file(path, spec, 0, cache_dir=Path(out) / ".cache", budget=OracleBudget(**DEMO_ORACLE))
     return json.loads(path.read_text())
 
 

@@ -1,14 +1,12 @@
 """`cqp-env oracle SCENARIO`: the hindsight oracle per segment (headroom over Θ = 1, regret of learners)."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from cqp_env.commands import add_kitti_option, add_worlds_option, parse_overrides, scenario_for_run
-from cqp_env.oracle import OracleBudget, scenario_oracles
+from cqp_env.oracle import OracleBudget, write_oracle_file
 from cqp_env.runner import learner_slug
 from cqp_env.scenarios import load_scenario
-from cqp_env.storage import write_text_atomic
 
 HELP = "fit the hindsight oracle (best fixed Θ from ground truth) and the loss oracle per segment; resumable"
 
@@ -46,9 +44,8 @@ def run(args) -> int:
         if path.exists() and not args.force:
             print(f"{path}: exists, skipped (--force refits)")
             continue
-        result = scenario_oracles(scenario, seed, overrides, cache_dir=args.cache or Path(args.out) / ".cache",
-                                  budget=budget)
-        write_text_atomic(path, json.dumps(result, indent=1, allow_nan=True))
+        result = write_oracle_file(path, scenario, seed, overrides, cache_dir=args.cache or Path(args.out) / ".cache",
+                                   budget=budget)
         for segment in result["segments"]:
             print(f"{scenario.name} seed {seed} {segment['name']:<16} frozen {segment['frozen']['accuracy']:.4f}  "
                   f"oracle {segment['oracle']['accuracy']:.4f}  loss oracle {segment['loss_oracle']['accuracy']:.4f}")

@@ -135,6 +135,8 @@ class Plan:
     board: dict             # scenario name -> cut scenario (the switch scenario among them)
     switch: str
     runs: dict              # key -> Runs
+    specs: dict             # loss -> {learner: spec} the leaderboard runs (board_specs)
+    roles: dict             # loss -> {role: spec} of fixed, online and partial CQP (role_learners)
 
     def tasks(self, out) -> list:
         """Every run once (groups share runs, e.g. the switch in Figure 4.9 and the leaderboard)."""
@@ -155,10 +157,10 @@ def plan(config: Chapter4Config, losses, out) -> Plan:
         path = cut_scenario(_path(name), folder, config.switch_frames, config.recovery_frames)
         board[load_scenario(path).name] = path
     switch = board[load_scenario(_path(config.switch)).name]
-    runs = {}
+    runs, all_specs, all_roles = {}, {}, {}
     for loss in losses:
-        specs = board_specs(loss, config)
-        roles = role_learners(loss, specs)
+        specs = all_specs[loss] = board_specs(loss, config)
+        roles = all_roles[loss] = role_learners(loss, specs)
         for d, path in drives.items():
             for role in ("fixed", "online"):
                 runs[("drive", d, role, loss)] = Runs(path, roles[role], env_options(loss), seeds)
@@ -172,7 +174,7 @@ def plan(config: Chapter4Config, losses, out) -> Plan:
         for name, path in board.items():
             for learner, spec in specs.items():
                 runs[("board", name, learner, loss)] = Runs(path, spec, env_options(loss), seeds)
-    return Plan(drives, board, switch, runs)
+    return Plan(drives, board, switch, runs, all_specs, all_roles)
 
 
 def run_all(plan_: Plan, config: Chapter4Config, out, backend: str = "local", workers: int = 2, progress=True):
@@ -210,8 +212,8 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
 
     base = WORLD_RANGES["evaluation"]
     provenance = {"seeds": seeds, "loss_names": list(losses), "note": note,
-                  "learners": {loss: role_learners(loss, board_specs(loss, config)) for loss in losses},
-                  "leaderboard_specs": {loss: board_specs(loss, config) for loss in losses}, "config": json_safe(dataclasses.asdict(config)),
+                  "learners": plan_.roles, "leaderboard_specs": plan_.specs,
+                  "config": json_safe(dataclasses.asdict(config)),
                   "interval": "Student-t 95 % over run seeds (one evaluation world each); differences paired by world"}
 
     def about(scenario, extra="", thesis=True):
@@ -271,7 +273,7 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
     markdown = "\n\n".join(sections)
     write_text_atomic(out / "README.md", "# Chapter 4 regenerated\n\n" + (note + "\n\n" if note else "") + markdown + "\n")
 
-    specs = provenance["leaderboard_specs"]
+    specs = plan_.specs
     board = leaderboard({n: {loss: {learner: get(("board", n, learner, loss)) for learner in specs[loss]}
                              for loss in losses} for n in plan_.board},
                         {n: oracles(p) for n, p in plan_.board.items()}, config.final_frames)

@@ -88,19 +88,17 @@ def table_4_2(drive_runs: dict, drive_oracles: dict, losses) -> dict:
 
 def agreement_4_2(drives: dict, losses) -> str:
     """Table 4.2's sentence: the F1 gain of online over fixed per drive, against the thesis's +2.3 to +5.3."""
-    words = []
+    words, agree = [], True
     for loss in losses:
         gains = {d: e["losses"][loss]["gain"]["f1"] for d, e in drives.items()}
         ahead = [d for d, g in gains.items() if g["difference"] is not None and g["difference"] - g["interval"] > 0]
         behind = [d for d, g in gains.items() if g["difference"] is not None and g["difference"] + g["interval"] < 0]
+        agree = agree and len(ahead) == len(gains)
         cells = ", ".join(f"{d} {_points(g['difference'])}" for d, g in gains.items())
         words.append(f"under the {loss} loss online − fixed F1 is {cells} points (ahead beyond the interval on "
                      f"{len(ahead)} of {len(gains)} drives, behind on {len(behind)})")
     thesis = [TABLE_4_2[d]["f1"][1] - TABLE_4_2[d]["f1"][0] for d in drives if d in TABLE_4_2]
     span = f"{_points(min(thesis))} to {_points(max(thesis))}" if thesis else "n/a"
-    agree = all(e["losses"][loss]["gain"]["f1"]["difference"] is not None
-                and e["losses"][loss]["gain"]["f1"]["difference"] - e["losses"][loss]["gain"]["f1"]["interval"] > 0
-                for e in drives.values() for loss in losses)
     return (f"The thesis's online CQP gained {span} F1 points on every drive; here " + "; ".join(words) + ". "
             + ("This agrees with the thesis." if agree else "This does not reproduce the thesis's consistent gain."))
 

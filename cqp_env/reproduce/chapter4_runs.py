@@ -91,15 +91,16 @@ def _fit_oracle(job) -> str:
     import torch  # noqa: PLC0415
     from threadpoolctl import threadpool_limits  # noqa: PLC0415
 
-    from cqp_env.oracle import scenario_oracles  # noqa: PLC0415
+    from cqp_env.oracle import write_oracle_file  # noqa: PLC0415
 
     scenario, seed, out, budget = job
     torch.set_num_threads(1)
+    path = oracle_file(out, scenario, seed)
     with threadpool_limits(limits=1), warnings.catch_warnings():
         warnings.simplefilter("ignore", StandInWarning)  # the main process has told the user while preparing
-        result = scenario_oracles(load_scenario(scenario), seed, {"loss": ORACLE_LOSS}, cache_dir=Path(out) / ".cache", budget=budget,
-                                  progress=False)
-    return str(write_text_atomic(oracle_file(out, scenario, seed), json.dumps(result, indent=1, allow_nan=True)))
+        write_oracle_file(path, load_scenario(scenario), seed, {"loss": ORACLE_LOSS}, cache_dir=Path(out) / ".cache",
+                          budget=budget, progress=False)
+    return str(path)
 
 
 def fit_oracles(scenarios, seeds, out, budget, workers: int = 2, progress: bool = True):
