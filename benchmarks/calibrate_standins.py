@@ -1,8 +1,8 @@
 """Input-side difficulty of the simulated test stand-ins: pLDA macro F1 per stand-in on calibration worlds.
 
-DESIGN's anchor is Table 3.2's pLDA F1 of 0.593: on calibration seeds (2000–2999) the mean over every test
-stand-in of both chapters should lie near it, each stand-in within ± 0.10. No CRF and no online learning
-enter: the score is the pLDA argmax on each superpixel against its majority ground truth, weighted by size
+The calibration anchor (docs/design.md "World seeds") is Table 3.2's pLDA F1 of 0.593: on calibration seeds
+(2000–2999) the mean over every test stand-in of both chapters should lie near it, each stand-in within ± 0.10.
+No CRF and no online learning enter: the score is the pLDA argmax on each superpixel against its majority ground truth, weighted by size
 (the env's metric for simulated drives), pooled over the frames of each world; the interval is over worlds.
 
     .venv/bin/python benchmarks/calibrate_standins.py [--plda FILE] [--seeds 2000 2001] [--frames 4 --every 10]

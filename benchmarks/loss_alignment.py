@@ -370,7 +370,7 @@ def print_summary(results):
 def part_calibration(cache_dir=None, stand_ins=STAND_INS, worlds=(2000, 2010, 2020), frames=6, samples=40,
                      steps=100, json_path=None):
     """The study on the frozen world and models: prepared frames of the test stand-ins in calibration worlds
-    (DESIGN: 2000–2999), figures per world (world_alignment) and their mean over worlds."""
+    (docs/design.md "World seeds": 2000–2999), figures per world (world_alignment) and their mean over worlds."""
     import json  # noqa: PLC0415
 
     from cqp_env.storage import write_text_atomic  # noqa: PLC0415
@@ -400,7 +400,7 @@ def main():
     parser.add_argument("--cache-dir", help="keep the prepared simulated frames here (default: a temporary folder)")
     parser.add_argument("--stand-ins", nargs="+", default=list(STAND_INS), help="calibration: stand-in profiles")
     parser.add_argument("--worlds", type=int, nargs="+", default=[2000, 2010, 2020],
-                        help="calibration: world seeds (DESIGN's calibration range 2000–2999)")
+                        help="calibration: world seeds (the calibration range 2000–2999 of docs/design.md)")
     parser.add_argument("--frames", type=int, default=6, help="calibration: prepared frames per world")
     parser.add_argument("--json", help="calibration: write every world's figures to this file")
     args = parser.parse_args()

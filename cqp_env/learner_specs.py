@@ -1,6 +1,6 @@
 """Each learner's tuned spec under each loss: the file `cqp-env tune-learners` writes (shipped as
 `cqp_env/losses/learners.yaml`), read by the leaderboard and Chapter 4 so that every learner in a table runs
-with the same tuning budget (DESIGN's fair comparisons), never one tuned learner against defaults.
+with the same tuning budget (docs/design.md "Fair comparisons"), never one tuned learner against defaults.
 
 The file: `provenance` (how the specs were found) and `losses: {loss name: {digest, learners: {learner:
 {spec, best_value, defaults_value, held_out}}}}`. A loss's entry holds only while its weights are the ones the

@@ -1,8 +1,8 @@
 """Named losses and loss files: what a scenario's `env: {loss: ...}` names, resolved to LossWeights.
 
-- `thesis`: Table 4.1 with one regulariser per window (`reg_share: window`, DESIGN's default);
-- `thesis-per-step`: Table 4.1 with the whole regulariser at every per-frame step (the reading used before
-  `reg_share` existed; results from before are comparable with this one only);
+- `thesis`: Table 4.1 with one regulariser per window (`reg_share: window`, the default: docs/design.md "Decisions");
+- `thesis-per-step`: Table 4.1 with the whole regulariser at every per-frame step (the other reading of Eq. 4.10
+  and Algorithm 6);
 - `tuned`: the loss file shipped in `cqp_env/losses/tuned.yaml`, written by `cqp-env tune-loss`;
 - a PATH to a loss file: YAML with `alpha` and `lam` (7 numbers each, `unknown` last and 0), `lam_laser`,
   `reg`, `reg_share` (`step` | `window` | `seen`) and `provenance` (a mapping: how the weights were found).

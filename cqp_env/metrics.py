@@ -1,4 +1,4 @@
-"""Segmentation metrics of DESIGN "Metrics": per-class precision, recall, binary accuracy and F1, their macro
+"""Segmentation metrics of docs/design.md "Metrics": per-class precision, recall, binary accuracy and F1, their macro
 average over the six classes other than `unknown`, and overall accuracy — from one weighted confusion matrix.
 
 Pixels are scored through the superpixel map when a pixel ground-truth image exists, otherwise superpixels

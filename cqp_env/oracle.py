@@ -1,4 +1,4 @@
-"""The hindsight oracle of DESIGN "Headroom and regret": the best fixed Θ for a segment, fitted from its
+"""The hindsight oracle of docs/design.md "Headroom and regret": the best fixed Θ for a segment, fitted from its
 ground truth, and the loss oracle, the Θ a local fit of the scenario's own loss reaches from Θ = 1.
 
 `fit_oracle` descends a differentiable surrogate of accuracy through the loss's reverse pass: the squared

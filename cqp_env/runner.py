@@ -211,7 +211,7 @@ def _row(info, env, agent, losses, grad_times) -> dict:
 
 def summarise(rows, switch_frames, recovery_frames) -> dict:
     """Mean of every metric over the scored frames, and post-switch recovery: mean accuracy over the
-    `recovery_frames` frames from each switch on (DESIGN; Figure 4.9)."""
+    `recovery_frames` frames from each switch on (docs/design.md "Metrics"; Figure 4.9)."""
     metric_keys = [k for k in rows[0].keys() | set().union(*rows)
                    if k not in FRAME_COLUMNS and k not in THETA_COLUMNS]
     summary = {}

@@ -1,4 +1,4 @@
-"""Every learner's own rate tuned with one budget under each loss (DESIGN's fair comparisons): one
+"""Every learner's own rate tuned with one budget under each loss (docs/design.md "Fair comparisons"): one
 LearnerSearch (cqp_env.tune_loss) per (loss, learner) in OUT/<loss>/<learner>.yaml with its resumable journal,
 then their chosen specs gathered in OUT/learners.yaml, the file cqp_env.learner_specs reads (shipped as
 cqp_env/losses/learners.yaml). A finished search with the same budget and seeds is read back, not rerun."""

@@ -104,7 +104,7 @@ class LossSearch:
 
 class LearnerSearch:
     """A learner's own rate (and adagrad-reset's δ and v) under a fixed loss, from the learner's defaults:
-    DESIGN's fair comparisons give every learner the same budget under each loss. The rate (`RATE_KEYS`) is
+    docs/design.md "Fair comparisons" gives every learner the same budget under each loss. The rate (`RATE_KEYS`) is
     searched over [default/30, default·30] on a log scale."""
 
     start = "defaults"

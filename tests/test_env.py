@@ -179,7 +179,7 @@ def test_eval_every_scores_only_every_kth_frame():
 
 
 def test_run_seed_chooses_the_worlds_of_a_scenario_with_a_range():
-    """DESIGN "Choosing worlds": under `worlds: evaluation`, run seed k gives segment i world 3000 + 10·k + i,
+    """docs/design.md "Choosing worlds": under `worlds: evaluation`, run seed k gives segment i world 3000 + 10·k + i,
     and the problems drawn follow the world."""
     scenario = {"name": "ranged", "worlds": "evaluation",
                 "segments": [{"name": "a", "problems": {"m": 60}, "frames": 3, "seed": 1},

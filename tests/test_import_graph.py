@@ -1,4 +1,5 @@
-"""The package's import graph (every import, at module level or inside a function) goes one way, DESIGN's "Layout":
+"""The package's import graph (every import, at module level or inside a function) goes one way
+(docs/design.md "Layers"):
 
 classes, storage, metrics, problem → sources → perception → crf → scenarios → frame_sources, stream, env
 → oracle, wrappers → runner → report, testing → commands, cli; the crf imports nothing of perception and
@@ -11,8 +12,9 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 
-# DESIGN's order, bottom first; a module belongs to the longest prefix that names it. Modules DESIGN does not
-# name sit where their imports and importers put them: workers (process helpers) at the bottom, loss_file (the
+# The order of docs/design.md "Layers", bottom first; a module belongs to the longest prefix that names it.
+# Modules outside the thesis's parts sit where their imports and importers put them: workers (process helpers)
+# at the bottom, loss_file (the
 # named losses, LossWeights from the crf) and learner_specs (the learners tuned under them) with the crf,
 # run_key (what a result is keyed by) beside the env, tune_loss and tune_learners (searches over runs) with the
 # runner, reproduce (the thesis's tables and figures) with report.
@@ -72,7 +74,7 @@ def layer(name: str) -> int:
             if matches and prefix.count(".") > depth:
                 best, depth = index, prefix.count(".")
     if best is None:
-        raise AssertionError(f"{name}: no layer in DESIGN's order (tests/test_import_graph.py LAYERS); place it")
+        raise AssertionError(f"{name}: no layer in docs/design.md 'Layers' (tests/test_import_graph.py LAYERS); place it")
     return best
 
 

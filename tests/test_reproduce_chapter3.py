@@ -1,5 +1,6 @@
 """`cqp-env reproduce --chapter 3`: the interval, the grid search, pooling, CQP's iterate trace and the energy
-study held to independent computations, and a tiny end-to-end run checked against DESIGN's JSON schema."""
+study held to independent computations, and a tiny end-to-end run checked against the JSON schema of
+docs/design.md "Result files"."""
 import json
 import math
 

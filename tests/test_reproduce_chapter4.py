@@ -1,5 +1,6 @@
-"""`cqp-env reproduce --chapter 4` on a tiny problem-level configuration: every file of DESIGN's layout, the JSON
-schema, and the intervals, relative accuracy and regret recomputed independently from the runs' own files."""
+"""`cqp-env reproduce --chapter 4` on a tiny problem-level configuration: every file of docs/design.md
+"Result files", the JSON schema, and the intervals, relative accuracy and regret recomputed independently from
+the runs' own files."""
 import csv
 import json
 

@@ -1,8 +1,6 @@
 """`cqp-env demo`: the thesis's drive_0093 -> drive_0071 switch (Figures 4.8/4.9) on its simulated stand-ins,
 at a size that finishes in minutes from a fresh clone (frames are prepared first), the hindsight oracle of its
 segments with a small budget (headroom and regret), then the report table and one sentence on who won.
-
-The solver comparison of §3.4 that this command used to run is `cqp-env compare`.
 """
 from __future__ import annotations
 

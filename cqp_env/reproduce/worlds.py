@@ -15,7 +15,8 @@ UNARIES = ("pLDA posteriors only: FrameProblem.plda, which the perception pipeli
 
 @dataclass(frozen=True)
 class World:
-    """One world of one drive's stand-in: run seed k of a range gives world seed base + 10·k (DESIGN, segment 0)."""
+    """One world of one drive's stand-in: run seed k of a range gives world seed base + 10·k
+    (docs/design.md "Choosing worlds", segment 0)."""
 
     drive: str
     split: str  # "training" or "evaluation"

@@ -11,7 +11,7 @@ import numpy as np
 from cqp_env.loss_file import NAMES
 from cqp_env.sources.spec import SourceSpec
 
-WORLD_RANGES = {"training": 1000, "calibration": 2000, "evaluation": 3000}  # DESIGN: three disjoint ranges
+WORLD_RANGES = {"training": 1000, "calibration": 2000, "evaluation": 3000}  # docs/design.md "World seeds"
 WORLDS = ("fixed", *WORLD_RANGES)
 RANGE_SEGMENTS, RANGE_RUN_SEEDS = 10, 100  # base + 10·k + i stays inside its range of 1000 seeds
 
