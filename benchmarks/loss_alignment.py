@@ -400,7 +400,7 @@ def main():
     parser.add_argument("--cache-dir", help="keep the prepared simulated frames here (default: a temporary folder)")
     parser.add_argument("--stand-ins", nargs="+", default=list(STAND_INS), help="calibration: stand-in profiles")
     parser.add_argument("--worlds", type=int, nargs="+", default=[2000, 2010, 2020],
-                        help="calibration: world seeds (the calibration range 2000–2999 of docs/design.md)")
+                        help="calibration: world seeds (docs/design.md 'World seeds': the calibration range 2000–2999)")
     parser.add_argument("--frames", type=int, default=6, help="calibration: prepared frames per world")
     parser.add_argument("--json", help="calibration: write every world's figures to this file")
     args = parser.parse_args()
