@@ -26,8 +26,8 @@ import numpy as np
 import yaml
 
 import learners
-from cqp_env.env import SegmentationStream
-from cqp_env.runner import sweep, sweep_tasks
+from cqp_env.online.env import SegmentationStream
+from cqp_env.runs.runner import sweep, sweep_tasks
 
 
 def thesis_scenario(frames, m=1600, B=10, gradient="autodiff", reward="after"):

@@ -13,7 +13,7 @@ import sys
 import time
 from pathlib import Path
 
-from cqp_env.storage import write_text_atomic
+from cqp_env.core.storage import write_text_atomic
 from cqp_env.testing import compare_learners
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "learners.md"

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from cqp_env.oracle import OracleBudget, scenario_oracles
 from cqp_env.scenarios import load_scenario
-from cqp_env.stream import ScenarioStream
+from cqp_env.online.scenario_frames import ScenarioStream
 
 PROBLEMS = {"name": "bench_oracle_problems", "env": {"B": 5},
             "segments": [{"name": "drive_0071", "frames": 300, "seed": 71,

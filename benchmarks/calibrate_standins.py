@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cqp_env.classes import N_CLASSES
-from cqp_env.metrics import confusion_matrix, mean_interval, scores
+from cqp_env.core.classes import N_CLASSES
+from cqp_env.core.metrics import confusion_matrix, mean_interval, scores
 
 TARGET = 0.593  # Table 3.2, unary (pLDA) F1
 STAND_INS = {  # the thesis's test drives and their simulated stand-ins (profile names)

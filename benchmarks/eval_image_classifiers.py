@@ -10,7 +10,7 @@ import argparse
 import numpy as np
 from tqdm import tqdm
 
-from cqp_env.classes import CLASS_NAMES, N_CLASSES, UNLABELLED
+from cqp_env.core.classes import CLASS_NAMES, N_CLASSES, UNLABELLED
 from cqp_env.perception.features import superpixel_features
 from cqp_env.perception.fcn import ForegroundFCN
 from cqp_env.perception.plda import PLDA

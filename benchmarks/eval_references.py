@@ -12,7 +12,7 @@ import argparse
 import numpy as np
 from tqdm import tqdm
 
-from cqp_env.classes import CLASS_NAMES, GROUND, N_CLASSES, PEDESTRIAN, SKY, VEHICLE
+from cqp_env.core.classes import CLASS_NAMES, GROUND, N_CLASSES, PEDESTRIAN, SKY, VEHICLE
 from cqp_env.perception.pipeline import PerceptionModels, PerceptionSettings, laser_constraints, prepare_frame
 from cqp_env.sources import open_source
 

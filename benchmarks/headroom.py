@@ -21,11 +21,11 @@ import yaml
 
 from cqp_env.commands import scenario_for_run
 from cqp_env.crf import solve_relaxed
-from cqp_env.env import SegmentationStream
-from cqp_env.metrics import frame_metrics, mean_interval
+from cqp_env.online.env import SegmentationStream
+from cqp_env.core.metrics import frame_metrics, mean_interval
 from cqp_env.oracle import OracleBudget, scenario_oracles
 from cqp_env.scenarios import derived_mapping
-from cqp_env.storage import write_text_atomic
+from cqp_env.core.storage import write_text_atomic
 
 METHODS = ("plda", "unary", "cqp")
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cqp_env.metrics import mean_interval
+from cqp_env.core.metrics import mean_interval
 
 
 def rung_figures(folder: Path):

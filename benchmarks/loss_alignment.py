@@ -14,7 +14,7 @@
 
 Terms are taken apart by weights: l_agree with only λ, l_differ with only α, l_laser with only λ_l (all
 on the CQP, so l_laser is 0 by construction), reg = ‖exp Θ‖²; accuracy is the CQP labelling's
-size-weighted superpixel accuracy against the planted truth (cqp_env.metrics).
+size-weighted superpixel accuracy against the planted truth (cqp_env.core.metrics).
 """
 import argparse
 import tempfile
@@ -25,7 +25,7 @@ from scipy.stats import spearmanr
 from tqdm import tqdm
 
 from cqp_env.crf import LossWeights, loss, loss_and_grad, random_problem, solve
-from cqp_env.metrics import frame_metrics, mean_interval
+from cqp_env.core.metrics import frame_metrics, mean_interval
 
 TABLE = LossWeights()
 ZERO = (0.0,) * 7
@@ -161,8 +161,8 @@ def part_probes():
 
 def part_trajectories(learners=("frozen", "adagrad", "rmsprop", "vsgd", "sgd:lr=0.001"), seed=0):
     """(a) Per-term loss and accuracy at the Θ each learner holds, every 10th frame of problems_switch_small."""
-    from cqp_env.env import SegmentationStream  # noqa: PLC0415
-    from cqp_env.runner import THETA_COLUMNS, run_episode  # noqa: PLC0415
+    from cqp_env.online.env import SegmentationStream  # noqa: PLC0415
+    from cqp_env.runs.runner import THETA_COLUMNS, run_episode  # noqa: PLC0415
     from cqp_env.scenarios import load_scenario  # noqa: PLC0415
     from cqp_env.testing import resolve_scenario  # noqa: PLC0415
     from learners import make_from_spec  # noqa: PLC0415
@@ -373,7 +373,7 @@ def part_calibration(cache_dir=None, stand_ins=STAND_INS, worlds=(2000, 2010, 20
     (DESIGN: 2000–2999), figures per world (world_alignment) and their mean over worlds."""
     import json  # noqa: PLC0415
 
-    from cqp_env.storage import write_text_atomic  # noqa: PLC0415
+    from cqp_env.core.storage import write_text_atomic  # noqa: PLC0415
 
     with tempfile.TemporaryDirectory() as scratch:
         results = []

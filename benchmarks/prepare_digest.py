@@ -21,7 +21,7 @@ from tqdm import tqdm
 
 from cqp_env.perception.pipeline import PerceptionModels, PerceptionSettings, prepare_frame
 from cqp_env.sources import open_source
-from cqp_env.storage import write_text_atomic
+from cqp_env.core.storage import write_text_atomic
 
 KITTI_OBJECT = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "kitti_object"
 FIELDS = ("superpixels", "unary", "plda", "fcn", "edges", "dissim", "group", "laser_hit", "on_ground", "agree",

@@ -13,7 +13,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from cqp_env.classes import CLASS_COLOURS, CLASS_NAMES, N_CLASSES
+from cqp_env.core.classes import CLASS_COLOURS, CLASS_NAMES, N_CLASSES
 from cqp_env.sources.synthetic import SyntheticDrive, available_profiles
 
 

@@ -13,9 +13,9 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from cqp_env.commands.tune_loss import seed_range
-from cqp_env.loss_file import resolve_loss
-from cqp_env.metrics import student_interval
-from cqp_env.tune_loss import LossSearch, Setting, _one_thread, episode_accuracies, training_scenarios
+from cqp_env.crf.loss_file import resolve_loss
+from cqp_env.core.metrics import student_interval
+from cqp_env.runs.tune_loss import LossSearch, Setting, _one_thread, episode_accuracies, training_scenarios
 
 SCENARIOS = ("scenarios/training/drives_switch.yaml", "scenarios/training/drives_drift.yaml")
 

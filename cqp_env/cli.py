@@ -10,7 +10,7 @@ import warnings
 from cqp_env.commands import (compare, demo, oracle, prepare, report, reproduce, run, sweep, synth, train,
                               train_fcn, tune_learners, tune_loss)
 from cqp_env.sources.spec import KITTI_ROOT_VARIABLE
-from cqp_env.workers import raise_interrupt
+from cqp_env.core.workers import raise_interrupt
 
 # name -> module of cqp_env.commands providing HELP, configure(parser) and run(args) -> int
 COMMANDS = {

@@ -15,7 +15,7 @@ mean of the per-frame loss the env reports) from Θ = 1 alone. Beside the oracle
 the wrong way" (its accuracy below the frozen Θ's) from "the learner does not follow the loss" (a learner
 below it).
 
-Segment scores are means over frames of the per-frame scores of cqp_env.metrics (size-weighted
+Segment scores are means over frames of the per-frame scores of cqp_env.core.metrics (size-weighted
 superpixels, or pixels where label images exist), as run summaries average them. The default budget
 (`OracleBudget`) takes about a minute for 300 frames of m = 1600 (docs/oracle.md).
 
@@ -36,11 +36,11 @@ import numpy as np
 from tqdm import tqdm
 
 import learners
-from cqp_env.classes import N_CLASSES, N_THETA, UNKNOWN, UNLABELLED, initial_theta
+from cqp_env.core.classes import N_CLASSES, N_THETA, UNKNOWN, UNLABELLED, initial_theta
 from cqp_env.crf import LossWeights, loss, loss_and_grad, solve_relaxed
-from cqp_env.env import SegmentationStream
-from cqp_env.metrics import scores
-from cqp_env.storage import write_text_atomic
+from cqp_env.online.env import SegmentationStream
+from cqp_env.core.metrics import scores
+from cqp_env.core.storage import write_text_atomic
 
 
 @dataclass(frozen=True)
@@ -90,7 +90,7 @@ class OracleFit:
 def class_weights(problem, pixel_labels=None) -> np.ndarray:
     """m×7 ground-truth weight of each superpixel per class: its labelled pixels per class when a label image
     (H×W, 255 = none) is given, else its size on its majority class (none where gt = −1). Scoring from these
-    is cqp_env.metrics.frame_metrics's confusion matrix, without keeping the image-sized maps."""
+    is cqp_env.core.metrics.frame_metrics's confusion matrix, without keeping the image-sized maps."""
     if pixel_labels is None:
         weights = np.zeros((problem.m, N_CLASSES))
         known = np.flatnonzero(problem.gt >= 0)

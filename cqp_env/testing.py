@@ -18,9 +18,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 import learners
-from cqp_env.env import SegmentationStream
-from cqp_env.metrics import student_interval
-from cqp_env.runner import run_episode, summarise
+from cqp_env.online.env import SegmentationStream
+from cqp_env.core.metrics import student_interval
+from cqp_env.runs.runner import run_episode, summarise
 from cqp_env.scenarios import load_scenario
 
 METRICS = ("recovery", "accuracy", "macro_f1", "loss")

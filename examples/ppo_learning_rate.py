@@ -25,10 +25,10 @@ from tqdm import tqdm
 
 import cqp_env  # noqa: F401 - registers the env
 import learners
-from cqp_env.metrics import student_interval
-from cqp_env.runner import run_episode, summarise
+from cqp_env.core.metrics import student_interval
+from cqp_env.runs.runner import run_episode, summarise
 from cqp_env.scenarios import derived_mapping, load_scenario
-from cqp_env.storage import write_text_atomic
+from cqp_env.core.storage import write_text_atomic
 from cqp_env.wrappers import LearningRateControl
 
 ENV_ID = "cqp_env/SegmentationStream-v0"

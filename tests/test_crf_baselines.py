@@ -5,7 +5,7 @@ import itertools
 import numpy as np
 import pytest
 
-from cqp_env.classes import N_CLASSES
+from cqp_env.core.classes import N_CLASSES
 from cqp_env.crf import FrameProblem, objective, solve
 from cqp_env.crf.colouring import independent_sets
 from cqp_env.crf.conditional import LocalScores

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cqp_env.classes import N_CLASSES
+from cqp_env.core.classes import N_CLASSES
 from cqp_env.crf import objective, random_problem, solve
 from cqp_env.crf import compare
 from cqp_env.crf.general import reduced_value_and_gradient, solve_general

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from cqp_env.classes import N_CLASSES
+from cqp_env.core.classes import N_CLASSES
 from cqp_env.crf import FrameProblem, LossWeights, loss, loss_and_grad, random_problem, solve
 from cqp_env.crf.model import pairwise_potentials
 

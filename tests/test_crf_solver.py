@@ -7,7 +7,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cqp_env.classes import N_CLASSES
+from cqp_env.core.classes import N_CLASSES
 from cqp_env.crf import FrameProblem, objective, random_problem, relaxed_objective, solve, solve_relaxed
 from cqp_env.crf.cqp import coefficients, fixed_point_step, initial_mu
 from cqp_env.crf.model import label_matrices, pairwise_potentials

@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import pytest
 
-from cqp_env.classes import GROUND, PEDESTRIAN, VEHICLE
+from cqp_env.core.classes import GROUND, PEDESTRIAN, VEHICLE
 from cqp_env.sources import open_source
 from cqp_env.sources.synthetic import SyntheticDrive, load_profile
 from cqp_env.sources.synthetic.overlays import OVERLAYS, shifted

@@ -6,7 +6,7 @@ from gymnasium.utils.env_checker import check_env
 
 import cqp_env  # noqa: F401 - registers the env id
 import learners
-from cqp_env.env import SegmentationStream
+from cqp_env.online.env import SegmentationStream
 
 
 def scenario(frames=(4, 4), m=120, B=3, **env):
@@ -75,7 +75,7 @@ def test_windows_follow_algorithm_6():
 
 def test_prequential_frame_is_segmented_with_theta_learned_before_it():
     from cqp_env.crf import solve
-    from cqp_env.metrics import frame_metrics
+    from cqp_env.core.metrics import frame_metrics
 
     env = SegmentationStream(scenario(frames=(3, 3)))
     obs, info = env.reset(seed=3)

@@ -14,7 +14,7 @@ from gymnasium.wrappers import FlattenObservation
 
 import cqp_env.wrappers  # also registers the env id
 import learners
-from cqp_env.env import SegmentationStream
+from cqp_env.online.env import SegmentationStream
 from cqp_env.wrappers import OBSERVATION_KEYS, LearningRateControl
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"

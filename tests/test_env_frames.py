@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import learners
-from cqp_env.env import SegmentationStream
-from cqp_env.runner import read_csv, run_one
+from cqp_env.online.env import SegmentationStream
+from cqp_env.runs.runner import read_csv, run_one
 
 ROOT = Path(__file__).resolve().parents[1]
 KITTI_OBJECT = ROOT.parent / "shared" / "data" / "kitti_object"
@@ -75,7 +75,7 @@ def test_absent_drive_runs_on_its_simulated_stand_in(tmp_path):
 def test_drives_with_label_images_are_scored_on_pixels(tmp_path):
     _models_or_skip()
     from cqp_env.crf import solve
-    from cqp_env.metrics import frame_metrics
+    from cqp_env.core.metrics import frame_metrics
     from cqp_env.sources.synthetic.writer import write_synthetic_drive
 
     drive = write_synthetic_drive("residential", tmp_path / "raw", frames=2, seed=2, progress=False)

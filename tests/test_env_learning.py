@@ -4,7 +4,7 @@ import functools
 import numpy as np
 
 import learners
-from cqp_env.env import SegmentationStream
+from cqp_env.online.env import SegmentationStream
 
 BEFORE = 15  # frames before the switch
 

@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 from sklearn.metrics import accuracy_score, precision_recall_fscore_support
 
-from cqp_env.classes import CLASS_NAMES, UNLABELLED
-from cqp_env.metrics import MACRO_CLASSES, confusion_matrix, frame_metrics, scores
-from cqp_env.problem import FrameProblem
+from cqp_env.core.classes import CLASS_NAMES, UNLABELLED
+from cqp_env.core.metrics import MACRO_CLASSES, confusion_matrix, frame_metrics, scores
+from cqp_env.core.problem import FrameProblem
 
 
 def _problem(m, gt, size, agree=None, superpixels=None):
@@ -73,7 +73,7 @@ def test_unlabelled_pixels_are_ignored_and_no_truth_gives_empty():
 
 
 def test_mean_interval_closed_form():
-    from cqp_env.metrics import mean_interval
+    from cqp_env.core.metrics import mean_interval
 
     mean, half = mean_interval([1.0, 2.0, 3.0])  # sample std 1
     assert mean == 2.0 and half == pytest.approx(1.96 / np.sqrt(3))

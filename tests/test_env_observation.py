@@ -2,7 +2,7 @@
 import numpy as np
 
 import learners
-from cqp_env.env import SegmentationStream
+from cqp_env.online.env import SegmentationStream
 
 
 def test_cached_frame_summaries_match_the_served_frame_on_every_step():

@@ -1,8 +1,8 @@
-"""The package's import graph (every import, at module level or inside a function) goes one way, DESIGN's "Layout":
+"""The package's import graph (every import, at module level or inside a function) goes one way, DESIGN's "Layout",
+as the packages of cqp_env/ show it (docs/layering.md):
 
-classes, storage, metrics, problem → sources → perception → crf → scenarios → frame_sources, stream, env
-→ oracle, wrappers → runner → report, testing → commands, cli; the crf imports nothing of perception and
-`learners` nothing of cqp_env.
+core → sources → perception → crf → scenarios → online → oracle, wrappers → runs → testing, reproduce
+→ commands, cli; the crf imports nothing of perception and `learners` nothing of cqp_env.
 Run this file (`python tests/test_import_graph.py`) to print the modules layer by layer.
 """
 import ast
@@ -11,21 +11,20 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 
-# DESIGN's order, bottom first; a module belongs to the longest prefix that names it. Modules DESIGN does not
-# name sit where their imports and importers put them: workers (process helpers) at the bottom, loss_file (the
-# named losses, LossWeights from the crf) and learner_specs (the learners tuned under them) with the crf,
-# run_key (what a result is keyed by) beside the env, tune_loss and tune_learners (searches over runs) with the
-# runner, reproduce (the thesis's tables and figures) with report.
+# DESIGN's order, bottom first, one package per layer (a module belongs to the longest prefix that names it):
+# core (classes, problem, storage, metrics, workers), the crf with its named losses (crf.loss_file), online (the
+# env, the scenario's frames, run keys), runs (runner, report, the tuning searches, learner specs), reproduce
+# (the thesis's tables and figures, by chapter).
 LAYERS = (
-    ("cqp_env", "cqp_env.classes", "cqp_env.storage", "cqp_env.metrics", "cqp_env.problem", "cqp_env.workers"),
+    ("cqp_env", "cqp_env.core"),
     ("cqp_env.sources",),
     ("cqp_env.perception",),
-    ("cqp_env.crf", "cqp_env.loss_file", "cqp_env.learner_specs"),
+    ("cqp_env.crf",),
     ("cqp_env.scenarios",),
-    ("cqp_env.frame_sources", "cqp_env.stream", "cqp_env.env", "cqp_env.run_key"),
+    ("cqp_env.online",),
     ("cqp_env.oracle", "cqp_env.wrappers"),
-    ("cqp_env.runner", "cqp_env.tune_loss", "cqp_env.tune_learners"),
-    ("cqp_env.report", "cqp_env.testing", "cqp_env.reproduce"),
+    ("cqp_env.runs",),
+    ("cqp_env.testing", "cqp_env.reproduce"),
     ("cqp_env.commands", "cqp_env.cli"),
 )
 
@@ -133,9 +132,9 @@ def test_learners_import_nothing_of_cqp_env():
 
 def test_the_checks_see_a_planted_back_edge_and_cycle():
     assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
-    assert layer("cqp_env.crf.solve") > layer("cqp_env.perception.pipeline") > layer("cqp_env.problem")
+    assert layer("cqp_env.crf.solve") > layer("cqp_env.perception.pipeline") > layer("cqp_env.core.problem")
     edges = graph()
-    assert "cqp_env.crf.cqp" in edges["cqp_env.crf.solve"] and "cqp_env.problem" in edges["cqp_env.perception.pipeline"]
+    assert "cqp_env.crf.cqp" in edges["cqp_env.crf.solve"] and "cqp_env.core.problem" in edges["cqp_env.perception.pipeline"]
 
 
 def summary() -> str:

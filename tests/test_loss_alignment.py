@@ -6,7 +6,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from cqp_env.classes import GROUND, N_CLASSES, PEDESTRIAN, SKY, VEHICLE
+from cqp_env.core.classes import GROUND, N_CLASSES, PEDESTRIAN, SKY, VEHICLE
 from cqp_env.crf import LossWeights, loss, random_problem, solve
 
 TABLE = LossWeights()

@@ -7,9 +7,9 @@ import yaml
 
 from cqp_env.crf import LossWeights, loss
 from cqp_env.crf.random_problem import random_problem
-from cqp_env.env import SegmentationStream
-from cqp_env.loss_file import BUILT_IN, read_loss_file, resolve_loss, weights_mapping, write_loss_file
-from cqp_env.runner import run_one
+from cqp_env.online.env import SegmentationStream
+from cqp_env.crf.loss_file import BUILT_IN, read_loss_file, resolve_loss, weights_mapping, write_loss_file
+from cqp_env.runs.runner import run_one
 from cqp_env.scenarios import ScenarioError, load_scenario
 
 TABLE_4_1 = {"alpha": (0.47, 8.00, 0.0, 0.0, 0.20, 0.30, 0.0), "lam": (1.50, 0.47, 0.50, 0.75, 0.50, 3.00, 0.0),

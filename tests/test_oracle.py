@@ -8,11 +8,11 @@ import pytest
 
 from cqp_env.cli import main
 from cqp_env.crf import LossWeights, random_problem, solve_relaxed
-from cqp_env.metrics import frame_metrics
+from cqp_env.core.metrics import frame_metrics
 from cqp_env.oracle import (OracleBudget, class_weights, fit_oracle, loss_oracle, mean_env_loss, score, surrogate,
                             surrogate_problem)
-from cqp_env.report import write_report
-from cqp_env.runner import read_csv, run_one
+from cqp_env.runs.report import write_report
+from cqp_env.runs.runner import read_csv, run_one
 
 QUICK = OracleBudget(fit_frames=4, batch=2, steps=40, restarts=1)
 BIAS = [0, 0, 0, 2.0, 0, 0, 0]  # a building-logit bias: a fixed Θ can undo it through unary[building]

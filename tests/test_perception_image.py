@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.distance import pdist, squareform
 
-from cqp_env.classes import N_CLASSES, PEDESTRIAN, UNLABELLED, VEHICLE
+from cqp_env.core.classes import N_CLASSES, PEDESTRIAN, UNLABELLED, VEHICLE
 from cqp_env.perception.features import FEATURE_LAYOUT, N_BINS, N_FEATURES, superpixel_features
 from cqp_env.perception.fcn import ForegroundFCN, TorchvisionFCN, channel_argmax, superpixel_vote
 from cqp_env.perception.graph import bhattacharyya, build_graph, dissimilarity, neighbour_edges, neighbour_threshold

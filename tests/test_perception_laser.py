@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.cluster.hierarchy import fcluster, linkage
 
-from cqp_env.classes import BUILDING, CLASS_NAMES, GROUND, N_CLASSES, PEDESTRIAN, SKY, UNKNOWN, VEGETATION, VEHICLE
+from cqp_env.core.classes import BUILDING, CLASS_NAMES, GROUND, N_CLASSES, PEDESTRIAN, SKY, UNKNOWN, VEGETATION, VEHICLE
 from cqp_env.perception.association import associate_superpixels
 from cqp_env.perception.clusters import euclidean_clusters
 from cqp_env.perception.ground import GroundPlaneError, fit_ground_plane, nominal_ground_plane

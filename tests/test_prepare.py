@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 from cqp_env import cli
-from cqp_env.classes import BUILDING, GROUND, PEDESTRIAN, SKY, UNLABELLED, VEHICLE
+from cqp_env.core.classes import BUILDING, GROUND, PEDESTRIAN, SKY, UNLABELLED, VEHICLE
 from cqp_env.perception.cache import cache_key, frame_path, load_prepared, prepare_source
 from cqp_env.perception.fcn import ForegroundFCN
 from cqp_env.perception.pipeline import PerceptionModels, PerceptionSettings, prepare_frame
 from cqp_env.perception.plda import PLDA
 from cqp_env.perception.references import agree_labels, differ_sets
-from cqp_env.problem import FrameProblem, ProblemError
+from cqp_env.core.problem import FrameProblem, ProblemError
 from cqp_env.sources.frame import Calibration, Frame
 
 KITTI_OBJECT = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "kitti_object"

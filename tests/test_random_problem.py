@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from cqp_env.classes import GROUND, N_CLASSES, PEDESTRIAN, SKY, UNKNOWN, VEHICLE, VEGETATION
+from cqp_env.core.classes import GROUND, N_CLASSES, PEDESTRIAN, SKY, UNKNOWN, VEHICLE, VEGETATION
 from cqp_env.crf import FrameProblem, random_problem
 from cqp_env.crf.reduction import reduce_problem
 

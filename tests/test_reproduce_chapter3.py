@@ -8,15 +8,15 @@ import pytest
 
 from cqp_env.cli import main
 from cqp_env.crf import objective, random_problem, solve_relaxed
-from cqp_env.metrics import confusion_matrix, scores, student_interval
+from cqp_env.core.metrics import confusion_matrix, scores, student_interval
 from cqp_env.reproduce import chapter3, index
-from cqp_env.reproduce.energy import tiny_problems, tiny_study
-from cqp_env.reproduce.figures import cqp_trace
-from cqp_env.reproduce.grid import best_weight
-from cqp_env.reproduce.inference import TABLE_METHODS, pooled_confusion, theta_for
-from cqp_env.reproduce.summary import macro_row
-from cqp_env.reproduce.tables import paired_differences
-from cqp_env.reproduce.worlds import World, plda_problem
+from cqp_env.reproduce.chapter3.energy import tiny_problems, tiny_study
+from cqp_env.reproduce.chapter3.figures import cqp_trace
+from cqp_env.reproduce.chapter3.grid import best_weight
+from cqp_env.reproduce.chapter3.inference import TABLE_METHODS, pooled_confusion, theta_for
+from cqp_env.reproduce.chapter3.summary import macro_row
+from cqp_env.reproduce.chapter3.tables import paired_differences
+from cqp_env.reproduce.chapter3.worlds import World, plda_problem
 
 
 def test_student_interval_uses_the_tabulated_t_quantile():

@@ -10,8 +10,8 @@ from scipy import stats
 from cqp_env.oracle import OracleBudget
 from cqp_env.reproduce import chapter4
 from cqp_env.reproduce.index import write_index
-from cqp_env.reproduce.leaderboard import winner_sentence
-from cqp_env.runner import learner_slug
+from cqp_env.reproduce.chapter4.leaderboard import winner_sentence
+from cqp_env.runs.runner import learner_slug
 
 DRIVE = """name: tiny_drive
 segments:
@@ -39,7 +39,7 @@ def _specs_file(root):
     since (a stale digest), which the leaderboard must ignore."""
     import yaml
 
-    from cqp_env.loss_file import resolve_loss
+    from cqp_env.crf.loss_file import resolve_loss
 
     path = root / "learners.yaml"
     path.write_text(yaml.safe_dump({"losses": {
@@ -172,7 +172,7 @@ def test_a_loss_file_tuned_with_adagrad_reset_runs_online_and_partial_cqp_with_t
     import yaml
 
     from cqp_env.crf.loss import LossWeights
-    from cqp_env.loss_file import weights_mapping
+    from cqp_env.crf.loss_file import weights_mapping
 
     path = tmp_path / "loss.yaml"
     spec = "adagrad-reset:lr=0.05,delta=0.01,v=3"

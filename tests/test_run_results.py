@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from cqp_env.runner import run_one
+from cqp_env.runs.runner import run_one
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = """\
@@ -52,8 +52,8 @@ def test_a_rerun_reuses_a_result_only_while_nothing_that_changes_it_has_changed(
 
 
 def test_the_key_covers_the_learners_defaults_and_the_world_content(tmp_path):
-    from cqp_env.env import SegmentationStream
-    from cqp_env.run_key import run_key
+    from cqp_env.online.env import SegmentationStream
+    from cqp_env.online.run_key import run_key
 
     import learners
 
@@ -65,8 +65,8 @@ def test_the_key_covers_the_learners_defaults_and_the_world_content(tmp_path):
 
 
 def test_profile_file_edits_change_the_key_of_a_simulated_segment(tmp_path):
-    from cqp_env.env import SegmentationStream
-    from cqp_env.run_key import run_key
+    from cqp_env.online.env import SegmentationStream
+    from cqp_env.online.run_key import run_key
 
     import learners
 

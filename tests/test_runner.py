@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 import scipy.stats
 
-from cqp_env.report import write_report
-from cqp_env.runner import TIMING_COLUMNS, read_csv, run_one, sweep, sweep_tasks
+from cqp_env.runs.report import write_report
+from cqp_env.runs.runner import TIMING_COLUMNS, read_csv, run_one, sweep, sweep_tasks
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = """\
@@ -120,7 +120,7 @@ def test_a_single_seed_table_has_no_interval(tmp_path):
 
 
 def test_a_learner_keeps_its_colour_whatever_else_is_plotted():
-    from cqp_env.report import learner_colours
+    from cqp_env.runs.report import learner_colours
 
     alone = learner_colours(["adagrad"])
     crowded = learner_colours(["frozen", "sgd", "adagrad", "adagrad:lr=0.1 [B=3]"])

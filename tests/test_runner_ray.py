@@ -1,7 +1,7 @@
 """Sweeps on Ray (a real local `ray.init(num_cpus=2)`) give the same results as the local process pool."""
 import pytest
 
-from cqp_env.runner import sweep, sweep_tasks
+from cqp_env.runs.runner import sweep, sweep_tasks
 from test_runner import assert_same_results, results, write_scenario
 
 

@@ -127,7 +127,7 @@ def test_relative_paths_resolve_against_the_scenario_folder(tmp_path):
 
 
 def test_absent_kitti_drive_falls_back_to_stand_in_with_a_warning(tmp_path, monkeypatch):
-    from cqp_env import stream as stream_module
+    from cqp_env.online import scenario_frames as stream_module
 
     opened = []
 
@@ -136,7 +136,7 @@ def test_absent_kitti_drive_falls_back_to_stand_in_with_a_warning(tmp_path, monk
             opened.append(str(spec))
             self.frames = frames
 
-    monkeypatch.setattr("cqp_env.stream.FrameSource", Recorder)
+    monkeypatch.setattr("cqp_env.online.scenario_frames.FrameSource", Recorder)
     path = _write(tmp_path, """\
         segments:
           - {name: drive, source: kitti:absent/2011_09_26_drive_0093_sync, stand_in: synthetic:urban-traffic, frames: 3}
@@ -154,7 +154,7 @@ def test_absent_kitti_drive_falls_back_to_stand_in_with_a_warning(tmp_path, monk
 
 
 def test_gradual_problem_join_interpolates_knobs_from_their_defaults(tmp_path):
-    from cqp_env.stream import ScenarioStream
+    from cqp_env.online.scenario_frames import ScenarioStream
 
     scenario = load_scenario(_write(tmp_path, VALID.replace("noise: 1.0}", "noise: 3.0}")))
     stream = ScenarioStream(scenario, seed=0)
@@ -167,7 +167,7 @@ def test_gradual_problem_join_interpolates_knobs_from_their_defaults(tmp_path):
 
 def test_gradual_frame_join_draws_the_new_source_with_rising_probability(tmp_path, monkeypatch):
     from cqp_env.crf import random_problem
-    from cqp_env.stream import ScenarioStream
+    from cqp_env.online.scenario_frames import ScenarioStream
 
     problem = random_problem(20, seed=0)
 
@@ -178,7 +178,7 @@ def test_gradual_frame_join_draws_the_new_source_with_rising_probability(tmp_pat
         def load(self, position):
             return problem, None
 
-    monkeypatch.setattr("cqp_env.stream.FrameSource", Source)
+    monkeypatch.setattr("cqp_env.online.scenario_frames.FrameSource", Source)
     scenario = load_scenario(_write(tmp_path, """\
         segments:
           - {name: old, source: "synthetic:residential", frames: 4, seed: 1}
@@ -209,10 +209,10 @@ class _Recorder:
 
 
 def _opened(monkeypatch, scenario, run_seed=None):
-    from cqp_env.stream import ScenarioStream
+    from cqp_env.online.scenario_frames import ScenarioStream
 
     _Recorder.opened = []
-    monkeypatch.setattr("cqp_env.stream.FrameSource", _Recorder)
+    monkeypatch.setattr("cqp_env.online.scenario_frames.FrameSource", _Recorder)
     stream = ScenarioStream(scenario, run_seed=run_seed)
     stream.prepare()
     return _Recorder.opened, stream
@@ -348,7 +348,7 @@ def test_run_and_sweep_take_worlds_by_writing_each_run_seeds_worlds_into_the_sce
     ("reward", "later", "must be one of after, before"), ("loss_weights", [1, 2], "must be a mapping"),
 ])
 def test_env_options_are_checked_in_one_place_whether_from_a_file_or_from_keywords(tmp_path, key, value, reason):
-    from cqp_env.env import SegmentationStream
+    from cqp_env.online.env import SegmentationStream
 
     body = "segments: [{name: a, problems: {m: 20}, frames: 2}]\n"
     shown = ".inf" if value == float("inf") else value

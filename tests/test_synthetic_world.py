@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from cqp_env.classes import BUILDING, GROUND, PEDESTRIAN, SKY, VEGETATION, VEHICLE
+from cqp_env.core.classes import BUILDING, GROUND, PEDESTRIAN, SKY, VEGETATION, VEHICLE
 from cqp_env.sources.synthetic import ProfileError, SyntheticDrive, available_profiles, load_profile
 from cqp_env.sources.synthetic.meshes import MeshBuilder, quad
 from cqp_env.sources.synthetic.sensors import (IMAGE_HEIGHT, IMAGE_WIDTH, VELODYNE_HEIGHT, beam_elevations_deg,

@@ -4,10 +4,10 @@ import pytest
 import yaml
 
 from cqp_env.cli import main
-from cqp_env.learner_specs import read_learner_specs, tuned_specs
-from cqp_env.loss_file import read_loss_file, resolve_loss
-from cqp_env.tune_learners import tunable
-from cqp_env.tune_loss import LearnerSearch, LossSearch, score, training_scenarios, tune
+from cqp_env.runs.learner_specs import read_learner_specs, tuned_specs
+from cqp_env.crf.loss_file import read_loss_file, resolve_loss
+from cqp_env.runs.tune_learners import tunable
+from cqp_env.runs.tune_loss import LearnerSearch, LossSearch, score, training_scenarios, tune
 
 TRAINING = {"name": "training_tiny", "worlds": "training", "env": {"B": 3},
             "segments": [{"name": "day", "problems": {"m": 60}, "frames": 5, "seed": 0},

@@ -5,9 +5,9 @@ from pathlib import Path
 import yaml
 
 import learners
-from cqp_env.env import SegmentationStream
+from cqp_env.online.env import SegmentationStream
 from cqp_env.scenarios import WORLDS, fixed_worlds_mapping, load_scenario
-from cqp_env.storage import write_text_atomic
+from cqp_env.core.storage import write_text_atomic
 
 
 def parse_overrides(items) -> dict:

@@ -25,8 +25,8 @@ def configure(parser):
 def run(args) -> int:
     import yaml  # noqa: PLC0415
 
-    from cqp_env.report import write_report  # noqa: PLC0415
-    from cqp_env.runner import prepare_scenarios, sweep, sweep_tasks, write_text_atomic  # noqa: PLC0415
+    from cqp_env.runs.report import write_report  # noqa: PLC0415
+    from cqp_env.runs.runner import prepare_scenarios, sweep, sweep_tasks, write_text_atomic  # noqa: PLC0415
     from cqp_env.scenarios import derived_mapping  # noqa: PLC0415
 
     if args.frames < 2:
@@ -75,7 +75,7 @@ def closing_sentence(tasks, oracle) -> str:
     """One sentence on the demo's table: the learner with the best recovery, its margin, the oracle's headroom."""
     import json  # noqa: PLC0415
 
-    from cqp_env.reproduce.leaderboard import headroom, winner_sentence  # noqa: PLC0415
+    from cqp_env.reproduce.chapter4.leaderboard import headroom, winner_sentence  # noqa: PLC0415
 
     recovery = {}
     for task in tasks:

@@ -5,7 +5,7 @@ from pathlib import Path
 
 from cqp_env.commands import add_kitti_option, add_worlds_option, parse_overrides, scenario_for_run
 from cqp_env.oracle import OracleBudget, write_oracle_file
-from cqp_env.runner import learner_slug
+from cqp_env.runs.runner import learner_slug
 from cqp_env.scenarios import load_scenario
 
 HELP = "fit the hindsight oracle (best fixed Θ from ground truth) and the loss oracle per segment; resumable"

@@ -2,7 +2,7 @@
 oracle files (`cqp-env oracle`), headroom per segment, regret per learner and the cumulative-regret plot."""
 from __future__ import annotations
 
-from cqp_env.report import write_report
+from cqp_env.runs.report import write_report
 
 HELP = ("summarise finished runs: table (mean ± std over seeds, post-switch recovery) and plots; headroom and "
         "regret where oracle files exist")

@@ -58,7 +58,7 @@ def run(args) -> int:
 def _chapter4_config(args, chapter4):
     """Chapter 4's configuration from --quick, --seeds, --losses, --frames and --oracle-budget; a bad one is a
     ValueError."""
-    from cqp_env.loss_file import resolve_loss  # noqa: PLC0415
+    from cqp_env.crf.loss_file import resolve_loss  # noqa: PLC0415
 
     config = chapter4.QUICK if args.quick else chapter4.FULL
     if args.seeds:

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from cqp_env.commands import add_kitti_option, add_worlds_option, check_runs, parse_overrides, scenario_for_run
-from cqp_env.runner import RunTask, run_one
+from cqp_env.runs.runner import RunTask, run_one
 
 HELP = "run learners over a scenario; results (CSV per frame, JSON summary) are resumable per learner"
 

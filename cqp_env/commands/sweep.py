@@ -4,7 +4,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from cqp_env.commands import add_kitti_option, add_worlds_option, check_runs, parse_overrides, scenario_for_run
-from cqp_env.runner import sweep, sweep_tasks
+from cqp_env.runs.runner import sweep, sweep_tasks
 
 HELP = "sweep scenarios x learners x seeds on a local process pool or Ray (resumable)"
 

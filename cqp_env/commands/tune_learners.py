@@ -1,5 +1,5 @@
 """`cqp-env tune-learners --scenario TRAINING_SCENARIO... --loss LOSS... --out DIR`: every learner's own rate
-with the same budget under each loss (cqp_env.tune_learners), gathered in DIR/learners.yaml."""
+with the same budget under each loss (cqp_env.runs.tune_learners), gathered in DIR/learners.yaml."""
 from __future__ import annotations
 
 from cqp_env.commands.tune_loss import add_search_options, seed_range
@@ -23,7 +23,7 @@ def run(args) -> int:
     import shlex  # noqa: PLC0415
     import sys  # noqa: PLC0415
 
-    from cqp_env.tune_learners import tune_learners  # noqa: PLC0415
+    from cqp_env.runs.tune_learners import tune_learners  # noqa: PLC0415
 
     command = ("cqp-env tune-learners " + " ".join(shlex.quote(a) for a in sys.argv[2:])
                if sys.argv[1:2] == ["tune-learners"] else "")

@@ -1,4 +1,4 @@
-"""`cqp-env tune-loss --scenario TRAINING_SCENARIO... --out loss.yaml`: the loss tuning of §4.4.1 (cqp_env.tune_loss);
+"""`cqp-env tune-loss --scenario TRAINING_SCENARIO... --out loss.yaml`: the loss tuning of §4.4.1 (cqp_env.runs.tune_loss);
 with `--learner NAME --loss LOSS`, the same budget for one learner's own rate under a fixed loss."""
 from __future__ import annotations
 
@@ -47,7 +47,7 @@ def run(args) -> int:
     import shlex  # noqa: PLC0415
     import sys  # noqa: PLC0415
 
-    from cqp_env.tune_loss import LearnerSearch, tune  # noqa: PLC0415
+    from cqp_env.runs.tune_loss import LearnerSearch, tune  # noqa: PLC0415
 
     if (args.learner is None) != (args.loss is None):
         raise ValueError("--learner and --loss go together (a learner's own rate under a fixed loss)")

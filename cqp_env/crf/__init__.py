@@ -4,7 +4,7 @@ from cqp_env.crf.solve import METHODS, solve
 from cqp_env.crf.cqp import RelaxedSolution, solve_relaxed
 from cqp_env.crf.loss import LossWeights, loss, loss_and_grad
 from cqp_env.crf.random_problem import random_problem
-from cqp_env.problem import FrameProblem, ProblemError, Solution
+from cqp_env.core.problem import FrameProblem, ProblemError, Solution
 
 __all__ = ["FrameProblem", "ProblemError", "Solution", "METHODS", "solve", "objective", "relaxed_objective",
            "RelaxedSolution", "solve_relaxed", "LossWeights", "loss", "loss_and_grad", "random_problem"]

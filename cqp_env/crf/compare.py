@@ -24,7 +24,7 @@ from cqp_env.crf.model import objective
 from cqp_env.crf.random_problem import random_problem
 from cqp_env.crf.reduction import reduce_problem
 from cqp_env.crf.solve import solve
-from cqp_env.storage import atomic_open, write_bytes_atomic
+from cqp_env.core.storage import atomic_open, write_bytes_atomic
 
 METHODS = ("cqp", "cqp+reduction", "qp", "lbp", "icm", "mcmc", "hop")
 GENERAL = "slsqp"

@@ -15,10 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cqp_env.classes import N_CLASSES, N_THETA
+from cqp_env.core.classes import N_CLASSES, N_THETA
 from cqp_env.crf.model import label_matrices, objective
 from cqp_env.crf.reduction import Reduction, reduce_problem
-from cqp_env.problem import Solution
+from cqp_env.core.problem import Solution
 
 
 _ONES = np.ones(N_CLASSES)

@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from cqp_env.classes import N_CLASSES
+from cqp_env.core.classes import N_CLASSES
 from cqp_env.crf.model import label_matrices, objective
 from cqp_env.crf.reduction import reduce_problem
-from cqp_env.problem import Solution
+from cqp_env.core.problem import Solution
 
 MAX_NODES = 10
 _INNER = 5           # nodes scored as one broadcast tensor

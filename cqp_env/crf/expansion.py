@@ -17,9 +17,9 @@ from __future__ import annotations
 import maxflow
 import numpy as np
 
-from cqp_env.classes import N_CLASSES
+from cqp_env.core.classes import N_CLASSES
 from cqp_env.crf.model import label_matrices, labelling_solution, objective, pairwise_potentials, weighted_unary
-from cqp_env.problem import Solution
+from cqp_env.core.problem import Solution
 
 ENERGY_TOLERANCE = 1e-9  # relative: a move must lower the energy by more than float noise to count
 

@@ -13,10 +13,10 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.optimize import Bounds, LinearConstraint, minimize
 
-from cqp_env.classes import N_CLASSES
+from cqp_env.core.classes import N_CLASSES
 from cqp_env.crf.model import label_matrices, objective
 from cqp_env.crf.reduction import reduce_problem, reduced_objective
-from cqp_env.problem import Solution
+from cqp_env.core.problem import Solution
 
 OPTIMISERS = ("SLSQP", "trust-constr")
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cqp_env.classes import N_CLASSES
+from cqp_env.core.classes import N_CLASSES
 from cqp_env.crf.expansion import alpha_expansion
 
 

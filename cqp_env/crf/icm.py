@@ -10,7 +10,7 @@ import numpy as np
 
 from cqp_env.crf.conditional import LocalScores
 from cqp_env.crf.model import labelling_solution
-from cqp_env.problem import Solution
+from cqp_env.core.problem import Solution
 
 GAIN_TOLERANCE = 1e-12  # relative: a change must beat the current score by more than float noise
 

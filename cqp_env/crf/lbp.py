@@ -12,9 +12,9 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from cqp_env.classes import theta_parts
+from cqp_env.core.classes import theta_parts
 from cqp_env.crf.model import label_matrices, objective, pairwise_potentials, weighted_unary
-from cqp_env.problem import Solution
+from cqp_env.core.problem import Solution
 
 
 def lbp(problem, theta, pairwise: str = "constant", damping: float = 0.5, max_iter: int = 100,

@@ -26,10 +26,10 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 import scipy.sparse as sp
 
-from cqp_env.classes import N_CLASSES, N_THETA
+from cqp_env.core.classes import N_CLASSES, N_THETA
 from cqp_env.crf.cqp import Step, check_theta, coefficients, fixed_point_step, initial_mu
 from cqp_env.crf.reduction import Reduction, reduce_problem
-from cqp_env.problem import FrameProblem
+from cqp_env.core.problem import FrameProblem
 
 GRADIENTS = ("autodiff", "fd")
 _ONES = np.ones(N_CLASSES)  # row sums as a matrix product (faster than .sum(axis=1) on m×7)

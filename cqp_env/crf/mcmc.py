@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from cqp_env.classes import N_CLASSES
+from cqp_env.core.classes import N_CLASSES
 from cqp_env.crf.conditional import LocalScores
 from cqp_env.crf.model import objective
-from cqp_env.problem import Solution
+from cqp_env.core.problem import Solution
 
 
 def mcmc(problem, theta, pairwise: str = "constant", sweeps: int = 100, T0: float = 0.1,

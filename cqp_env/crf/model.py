@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from cqp_env.classes import N_CLASSES, theta_parts
-from cqp_env.problem import Solution
+from cqp_env.core.classes import N_CLASSES, theta_parts
+from cqp_env.core.problem import Solution
 
 PAIRWISE_FORMS = ("contrast", "constant")
 CONSTANT_SAME, CONSTANT_DIFF = 1.0, 0.01  # Eq. 4.2

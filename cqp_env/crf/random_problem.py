@@ -15,8 +15,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from cqp_env.classes import GROUND, N_CLASSES, PEDESTRIAN, SKY, UNKNOWN, VEHICLE
-from cqp_env.problem import FrameProblem
+from cqp_env.core.classes import GROUND, N_CLASSES, PEDESTRIAN, SKY, UNKNOWN, VEHICLE
+from cqp_env.core.problem import FrameProblem
 
 IMAGE_WIDTH, IMAGE_HEIGHT = 1242, 375
 # class weights of a region by the height band of its seed: top, middle and bottom third of the image

@@ -10,7 +10,7 @@ from cqp_env.crf.icm import icm
 from cqp_env.crf.lbp import lbp
 from cqp_env.crf.mcmc import mcmc
 from cqp_env.crf.unary import solve_unary
-from cqp_env.problem import Solution
+from cqp_env.core.problem import Solution
 
 # method name -> function taking (problem, theta, pairwise=..., **options) and returning a Solution
 METHODS = {

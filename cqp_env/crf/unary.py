@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from cqp_env.classes import N_CLASSES
+from cqp_env.core.classes import N_CLASSES
 from cqp_env.crf.model import objective
-from cqp_env.problem import Solution
+from cqp_env.core.problem import Solution
 
 
 def solve_unary(problem, theta, pairwise: str = "constant") -> Solution:

@@ -23,10 +23,10 @@ from cqp_env.perception.pipeline import (
     PerceptionSettings,
     prepare_frame,
 )
-from cqp_env.problem import FrameProblem, ProblemError
+from cqp_env.core.problem import FrameProblem, ProblemError
 from cqp_env.sources.spec import open_source
-from cqp_env.storage import write_text_atomic
-from cqp_env.workers import ignore_interrupts
+from cqp_env.core.storage import write_text_atomic
+from cqp_env.core.workers import ignore_interrupts
 
 MANIFEST = "manifest.json"
 FRAME_FILE = "frame_{:06d}.npz"

@@ -16,10 +16,10 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from cqp_env.classes import PEDESTRIAN, VEHICLE
+from cqp_env.core.classes import PEDESTRIAN, VEHICLE
 from cqp_env.perception.superpixels import superpixel_majority
 from cqp_env.perception.threads import torch_threads
-from cqp_env.storage import load_npz, save_npz
+from cqp_env.core.storage import load_npz, save_npz
 
 # network output channel -> FrameProblem.fcn value
 OUTPUT_CLASSES = np.array([-1, PEDESTRIAN, VEHICLE], dtype=np.int8)

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cqp_env.classes import N_CLASSES, UNLABELLED
+from cqp_env.core.classes import N_CLASSES, UNLABELLED
 from cqp_env.perception.association import LaserAssociation, associate_superpixels
 from cqp_env.perception.clusters import euclidean_clusters
 from cqp_env.perception.features import superpixel_features
@@ -26,7 +26,7 @@ from cqp_env.perception.references import agree_labels, differ_sets
 from cqp_env.perception.superpixels import slic_superpixels, superpixel_centroids, superpixel_majority, superpixel_sizes
 from cqp_env.perception.threads import blas_threads
 from cqp_env.perception.unary import fuse_unaries
-from cqp_env.problem import FrameProblem
+from cqp_env.core.problem import FrameProblem
 
 PIPELINE_VERSION = 2  # bump when a change alters the problems built from the same settings (2: OpenCV SLIC, numpy RANSAC)
 

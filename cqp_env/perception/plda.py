@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cqp_env.classes import N_CLASSES
-from cqp_env.storage import load_npz, save_npz
+from cqp_env.core.classes import N_CLASSES
+from cqp_env.core.storage import load_npz, save_npz
 
 ABSENT_PROBABILITY = 1e-6
 SOLVERS = ("lsqr", "eigen", "svd")

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cqp_env.classes import BUILDING, GROUND, N_CLASSES, PEDESTRIAN, SKY, VEGETATION, VEHICLE
+from cqp_env.core.classes import BUILDING, GROUND, N_CLASSES, PEDESTRIAN, SKY, VEGETATION, VEHICLE
 
 
 def agree_sets(plda: np.ndarray, fcn: np.ndarray, laser_hit: np.ndarray, on_ground: np.ndarray) -> np.ndarray:

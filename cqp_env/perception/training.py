@@ -13,12 +13,12 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
-from cqp_env.classes import N_CLASSES, PEDESTRIAN, UNLABELLED, VEHICLE
+from cqp_env.core.classes import N_CLASSES, PEDESTRIAN, UNLABELLED, VEHICLE
 from cqp_env.perception.fcn import N_OUTPUTS, OUTPUT_CLASSES, ForegroundFCN, downscale, image_tensor
 from cqp_env.perception.features import N_FEATURES, superpixel_features
 from cqp_env.perception.plda import PLDA
 from cqp_env.perception.superpixels import slic_superpixels, superpixel_centroids, superpixel_majority, superpixel_sizes
-from cqp_env.storage import load_npz, save_npz
+from cqp_env.core.storage import load_npz, save_npz
 
 IGNORE = 255  # FCN target of unlabelled pixels
 

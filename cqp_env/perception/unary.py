@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cqp_env.classes import N_CLASSES, PEDESTRIAN, VEHICLE
+from cqp_env.core.classes import N_CLASSES, PEDESTRIAN, VEHICLE
 
 FCN_CLASSES = (PEDESTRIAN, VEHICLE)
 

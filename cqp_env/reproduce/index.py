@@ -5,7 +5,7 @@ from __future__ import annotations
 import html
 from pathlib import Path
 
-from cqp_env.storage import write_text_atomic
+from cqp_env.core.storage import write_text_atomic
 
 SHOWN = (".md", ".json", ".png", ".csv")
 

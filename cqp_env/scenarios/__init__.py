@@ -43,8 +43,8 @@ import yaml
 
 import learners
 from cqp_env.crf import LossWeights, random_problem
-from cqp_env.loss_file import NAMES, is_named, resolve_loss
-from cqp_env.metrics import SUMMARY_METRICS
+from cqp_env.crf.loss_file import NAMES, is_named, resolve_loss
+from cqp_env.core.metrics import SUMMARY_METRICS
 from cqp_env.scenarios.model import (ENV_CHOICES, RANGE_RUN_SEEDS, RANGE_SEGMENTS, WORLD_RANGES, WORLDS, EnvOptionError,
                                      EnvOptions, Scenario, ScenarioError, Segment)
 from cqp_env.scenarios.reader import Reader, read_marked

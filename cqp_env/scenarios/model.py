@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cqp_env.loss_file import NAMES
+from cqp_env.crf.loss_file import NAMES
 from cqp_env.sources.spec import SourceSpec
 
 WORLD_RANGES = {"training": 1000, "calibration": 2000, "evaluation": 3000}  # DESIGN: three disjoint ranges
@@ -37,7 +37,7 @@ class EnvOptions:
     gradient: str = "autodiff"
     iterations: int = 25
     pairwise: str = "constant"
-    loss: str = "thesis"       # thesis | thesis-per-step | tuned | path of a loss file (cqp_env.loss_file)
+    loss: str = "thesis"       # thesis | thesis-per-step | tuned | path of a loss file (cqp_env.crf.loss_file)
     loss_weights: dict = field(default_factory=dict)  # field overrides on top of the named loss
     eval_every: int = 1
     max_delta: float = 1.0

@@ -37,7 +37,7 @@ class Frame:
     """A camera image (H×W×3 uint8) and scan (N×4 float32: x, y, z, reflectance) with calibration.
 
     `labels` is the optional ground-truth class image (H×W uint8, 255 = unlabelled) and
-    `point_labels` the optional per-point class (N uint8), both with the ids of `cqp_env.classes`.
+    `point_labels` the optional per-point class (N uint8), both with the ids of `cqp_env.core.classes`.
     """
 
     image: np.ndarray

@@ -6,7 +6,7 @@ parsed once into a `SourceSpec` (kind, argument, options).
   `training` folder itself) -> `ObjectDataset`
 - `kitti:<date>_drive_<id>` (no `/`): the raw drive `<root>/<date>/<date>_drive_<id>_sync` under the KITTI root
   ($CQP_ENV_KITTI, else the repository's `data/kitti/`, beside `scenarios/`)
-- `prepared:<dir>`: frames prepared by `cqp-env prepare` (read by cqp_env.frame_sources)
+- `prepared:<dir>`: frames prepared by `cqp-env prepare` (read by cqp_env.online.source_problems)
 - `synthetic:<profile>[?frames=N&seed=S&resolution=D&shift=NAME:SEVERITY[,NAME:SEVERITY…]]` -> `SyntheticSource`:
   the simulated world of a shipped profile or a profile YAML path, with drift overlays applied in the order given
 

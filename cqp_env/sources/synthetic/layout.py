@@ -15,7 +15,7 @@ from .actors import BODY_TYPES, CAR_COLOURS, CAR_COLOUR_WEIGHTS, vehicle_mesh
 from .meshes import Mesh, MeshBuilder, box, pose, quad
 from .profile import Profile
 from .scenery import building_mesh, fence_mesh, furniture_mesh, hedge_mesh, lamp_mesh, sign_mesh, tree_mesh
-from .streams import stream
+from .rng import stream
 
 CHUNK_LENGTH = 36.0          # multiple of the 9 m lane-marking period
 DISTRICT_CHUNKS = 8

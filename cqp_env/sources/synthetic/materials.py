@@ -5,7 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cqp_env.classes import BUILDING, GROUND, PEDESTRIAN, SKY, UNKNOWN, VEGETATION, VEHICLE
+from cqp_env.core.classes import BUILDING, GROUND, PEDESTRIAN, SKY, UNKNOWN, VEGETATION, VEHICLE
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ from .layout import LEFT, RIGHT, CrossSection, body_type_weights
 from .meshes import poses as make_poses
 from .profile import Profile
 from .sensors import VELODYNE_HEIGHT
-from .streams import stream
+from .rng import stream
 
 FRAME_RATE = 10.0
 BLOCK = 60.0              # conveyor block length (m)

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .profile import Profile
-from .streams import stream
+from .rng import stream
 
 WAVELENGTHS = (1100.0, 530.0, 310.0)   # metres; phases and shares are drawn per drive
 

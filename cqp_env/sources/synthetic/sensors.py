@@ -8,7 +8,7 @@ import numpy as np
 
 from ..frame import Calibration
 from .profile import Profile
-from .streams import stream
+from .rng import stream
 
 IMAGE_WIDTH, IMAGE_HEIGHT = 1242, 375
 VELODYNE_HEIGHT = 1.73        # metres above the road

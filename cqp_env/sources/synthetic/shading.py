@@ -11,7 +11,7 @@ import numpy as np
 from .meshes import dot3, rotate
 from .profile import Profile
 from .sensors import camera_rays
-from .streams import stream
+from .rng import stream
 from .textures import noise
 
 

@@ -24,7 +24,7 @@ from .route import route
 from .sensors import (IMAGE_HEIGHT, IMAGE_WIDTH, camera_rays, kitti_calibration, laser_model, lidar_rays,
                       sweep_times)
 from .shading import camera_model, develop, haze, lighting, motion_blur, radiance, sky
-from .streams import stream
+from .rng import stream
 from .textures import surface
 
 CHUNKS_BEHIND, CHUNKS_AHEAD = 4, 10

@@ -27,8 +27,8 @@ from tqdm import tqdm
 from cqp_env.sources.frame import Calibration
 from cqp_env.sources.kitti import EARTH_RADIUS, OXTS_FIELDS, KittiFormatError, mercator, read_oxts
 from cqp_env.sources.synthetic import SyntheticDrive
-from cqp_env.storage import write_bytes_atomic
-from cqp_env.workers import ignore_interrupts
+from cqp_env.core.storage import write_bytes_atomic
+from cqp_env.core.workers import ignore_interrupts
 
 SYNTHETIC_DATE = "2000_01_01"  # recording "day" of every simulated drive; timestamps count from its midnight
 CALIB_TIME = "01-Jan-2000 00:00:00"

@@ -7,7 +7,7 @@ thesis's numbers beside ours; and the leaderboard of every learner on the switch
 Fixed CQP is the learner `frozen`, online CQP `adagrad-reset` (Algorithm 6), partial online CQP
 `partial:inner=adagrad-reset`, each with the ADAGRAD-with-reset spec tuned under the loss (`role_learners`); the
 leaderboard runs every learner with the spec `cqp-env tune-learners` chose for it under each loss (the same
-budget for all, cqp_env/losses/learners.yaml), or with its defaults where none was tuned. Run seed k is evaluation
+budget for all, cqp_env/runs/learners.yaml), or with its defaults where none was tuned. Run seed k is evaluation
 world 3000 + 10·k + i of segment i. Everything runs as one resumable sweep under DIR/chapter4/.runs/ (the runner
 keys and keeps finished runs), then the oracles.
 """
@@ -18,14 +18,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from cqp_env.oracle import OracleBudget
-from cqp_env.reproduce import chapter4_items as items
-from cqp_env.reproduce.chapter4_runs import Runs, cut_scenario, env_options, read_oracles, read_runs
+from cqp_env.reproduce.chapter4 import items
+from cqp_env.reproduce.chapter4.runs import Runs, cut_scenario, env_options, read_oracles, read_runs
 from cqp_env.reproduce.chapter3 import json_safe, write_item  # a table's JSON (NaN as null) and Markdown, atomically
-from cqp_env.reproduce.thesis_chapter4 import FIGURES
+from cqp_env.reproduce.chapter4.thesis import FIGURES
 from cqp_env.scenarios import WORLD_RANGES, load_scenario
-from cqp_env.storage import write_text_atomic
+from cqp_env.core.storage import write_text_atomic
 
-SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
+SCENARIO_DIR = Path(__file__).resolve().parents[3] / "scenarios"
 DRIVES = ("drive_0071", "drive_0095", "drive_0038", "drive_0093")
 LEARNERS = {"fixed": "frozen", "online": "adagrad-reset", "partial": "partial:inner=adagrad-reset"}
 FULL_RECOVERY = 50  # Figure 4.9: the first 50 frames after the switch
@@ -51,7 +51,7 @@ class Chapter4Config:
     leaderboard_learners: tuple | None = None  # None: every learner in learners.available()
     final_frames: int = 10               # the leaderboard's final accuracy: mean over the stream's last frames
     oracle_budget: OracleBudget = field(default_factory=OracleBudget)
-    specs_file: str | None = None        # the learners' tuned specs (None: cqp_env/losses/learners.yaml)
+    specs_file: str | None = None        # the learners' tuned specs (None: cqp_env/runs/learners.yaml)
 
     def with_run_seeds(self, seeds) -> "Chapter4Config":
         """The same configuration on other evaluation worlds."""
@@ -74,7 +74,7 @@ QUICK = Chapter4Config(run_seeds=(0, 1), drive_frames=4, switch_frames=4, recove
 
 def available_losses(losses) -> tuple:
     """The configured losses that exist now (`tuned` needs its loss file), and a note on any left out."""
-    from cqp_env.loss_file import TUNED_PATH  # noqa: PLC0415
+    from cqp_env.crf.loss_file import TUNED_PATH  # noqa: PLC0415
 
     kept = tuple(loss for loss in losses if loss != "tuned" or TUNED_PATH.exists())
     if not kept:
@@ -89,7 +89,7 @@ def board_specs(loss: str, config: Chapter4Config) -> dict:
     under this loss, else the learner's name (its defaults)."""
     import learners  # noqa: PLC0415
 
-    from cqp_env.learner_specs import LEARNERS_PATH, tuned_specs  # noqa: PLC0415
+    from cqp_env.runs.learner_specs import LEARNERS_PATH, tuned_specs  # noqa: PLC0415
 
     tuned = tuned_specs(loss, config.specs_file or LEARNERS_PATH)
     return {name: tuned.get(name, name) for name in config.leaderboard_learners or learners.available()}
@@ -111,7 +111,7 @@ def role_learners(loss: str, specs: dict | None = None) -> dict:
     """Fixed, online and partial CQP's learner specs under `loss`: ADAGRAD-with-reset's tuned spec among `specs`
     (the leaderboard's), else the one named in the loss file's provenance (`cqp-env tune-loss`), else its defaults;
     partial CQP runs the same rule on its partial updates."""
-    from cqp_env.loss_file import resolve_loss  # noqa: PLC0415
+    from cqp_env.crf.loss_file import resolve_loss  # noqa: PLC0415
 
     tuned = (specs or {}).get(LEARNERS["online"])
     if tuned in (None, LEARNERS["online"]):
@@ -179,8 +179,8 @@ def plan(config: Chapter4Config, losses, out) -> Plan:
 
 def run_all(plan_: Plan, config: Chapter4Config, out, backend: str = "local", workers: int = 2, progress=True):
     """Prepare every world's frames once, sweep every run (resumable), then fit the missing oracles."""
-    from cqp_env.reproduce.chapter4_runs import fit_oracles, prepare_worlds  # noqa: PLC0415
-    from cqp_env.runner import sweep  # noqa: PLC0415
+    from cqp_env.reproduce.chapter4.runs import fit_oracles, prepare_worlds  # noqa: PLC0415
+    from cqp_env.runs.runner import sweep  # noqa: PLC0415
 
     tasks = plan_.tasks(out)
     prepare_worlds(sorted({t.scenario for t in tasks}), config.run_seeds, out)
@@ -193,9 +193,9 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
               board_out=None) -> str:
     """Run and write everything of Chapter 4 under `out` and the leaderboard beside it (`board_out`, default the
     folder above `out`); return the Markdown of every item."""
-    from cqp_env.reproduce import chapter4_figures as figures  # noqa: PLC0415
-    from cqp_env.reproduce import chapter4_tables as tables  # noqa: PLC0415
-    from cqp_env.reproduce.leaderboard import leaderboard, leaderboard_markdown  # noqa: PLC0415
+    from cqp_env.reproduce.chapter4 import figures  # noqa: PLC0415
+    from cqp_env.reproduce.chapter4 import tables  # noqa: PLC0415
+    from cqp_env.reproduce.chapter4.leaderboard import leaderboard, leaderboard_markdown  # noqa: PLC0415
 
     out = Path(out)
     runs_dir = out / ".runs"
@@ -287,7 +287,7 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
 
 def _figure(out: Path, name: str, title: str, data: dict, provenance: dict, about: str, table: str = "") -> str:
     """Write a figure's data and Markdown (what ran, the thesis's statement, ours, the image, a table); return it."""
-    from cqp_env.reproduce.chapter4_tables import figure_summary_markdown  # noqa: PLC0415
+    from cqp_env.reproduce.chapter4.tables import figure_summary_markdown  # noqa: PLC0415
 
     text = figure_summary_markdown(title, about, FIGURES[name], data["agreement"], f"{name}.png")
     text += "\n\n" + table if table else ""

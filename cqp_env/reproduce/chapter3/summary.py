@@ -5,12 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from cqp_env.classes import CLASS_NAMES, UNKNOWN
-from cqp_env.metrics import scores, student_interval
-from cqp_env.reproduce.inference import pooled_confusion
-
-MACRO = {"precision": "macro_precision", "recall": "macro_recall", "accuracy": "macro_accuracy", "f1": "macro_f1"}
-TABLE_CLASSES = tuple(name for k, name in enumerate(CLASS_NAMES) if k != UNKNOWN)
+from cqp_env.core.metrics import scores
+from cqp_env.reproduce.cells import MACRO, TABLE_CLASSES, interval_entry
+from cqp_env.reproduce.chapter3.inference import pooled_confusion
 
 
 def world_scores(records) -> dict:
@@ -25,12 +22,6 @@ def seed_means(per_world: dict, key: str, run_seeds, drives) -> list:
         values = np.array([per_world[(drive, seed)][key] for drive in drives], dtype=np.float64)
         means.append(float(np.nanmean(values)) if np.isfinite(values).any() else float("nan"))
     return means
-
-
-def interval_entry(values) -> tuple:
-    """(mean, half-width) over the finite values; (None, None) when there are none."""
-    finite = [v for v in values if np.isfinite(v)]
-    return student_interval(finite) if finite else (None, None)
 
 
 def metric_row(per_world: dict, keys: dict, run_seeds, drives) -> dict:

@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from cqp_env.classes import N_CLASSES
-from cqp_env.metrics import frame_confusion
-from cqp_env.storage import write_text_atomic
+from cqp_env.core.classes import N_CLASSES
+from cqp_env.core.metrics import frame_confusion
+from cqp_env.core.storage import write_text_atomic
 
 PAIRWISE = "contrast"
 HARD = 1e6  # robust-Pⁿ weight per segment member that makes splitting a segment prohibitive
@@ -99,7 +99,7 @@ class WorldResults:
 
 def run_world(world, weight: float, methods, store, length: int, every: int, cache_dir) -> dict:
     """{method: frame records} of `methods` on the world's scored frames at `weight`, computing what is missing."""
-    from cqp_env.reproduce.worlds import world_frames  # noqa: PLC0415
+    from cqp_env.reproduce.chapter3.worlds import world_frames  # noqa: PLC0415
 
     settings = {"drive": world.drive, "world_seed": world.seed, "weight": float(weight), "length": int(length),
                 "every": int(every), "pairwise": PAIRWISE}

@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from cqp_env.classes import CLASS_NAMES, N_CLASSES, UNKNOWN, UNLABELLED
+from cqp_env.core.classes import CLASS_NAMES, N_CLASSES, UNKNOWN, UNLABELLED
 
 MACRO_CLASSES = tuple(c for c in range(N_CLASSES) if c != UNKNOWN)
 PER_CLASS = ("precision", "recall", "accuracy", "f1")
-# names a scenario may ask the report for; "recovery" is the post-switch mean accuracy (see report.py)
+# names a scenario may ask the report for; "recovery" is the post-switch mean accuracy (see runs/report.py)
 SUMMARY_METRICS = ("accuracy", "macro_precision", "macro_recall", "macro_accuracy", "macro_f1",
                    "accuracy_referenced", "accuracy_unreferenced", "recovery")
 

@@ -1,5 +1,5 @@
 """Each learner's tuned spec under each loss: the file `cqp-env tune-learners` writes (shipped as
-`cqp_env/losses/learners.yaml`), read by the leaderboard and Chapter 4 so that every learner in a table runs
+`cqp_env/runs/learners.yaml`), read by the leaderboard and Chapter 4 so that every learner in a table runs
 with the same tuning budget (DESIGN's fair comparisons), never one tuned learner against defaults.
 
 The file: `provenance` (how the specs were found) and `losses: {loss name: {digest, learners: {learner:
@@ -12,9 +12,9 @@ from pathlib import Path
 
 import yaml
 
-from cqp_env.loss_file import resolve_loss
+from cqp_env.crf.loss_file import resolve_loss
 
-LEARNERS_PATH = Path(__file__).resolve().parent / "losses" / "learners.yaml"
+LEARNERS_PATH = Path(__file__).resolve().parent / "learners.yaml"
 
 
 def read_learner_specs(path=LEARNERS_PATH) -> dict:

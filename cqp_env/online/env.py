@@ -32,7 +32,7 @@ Box entries are at least 1-d (scalars have shape (1,)), as RL libraries and `Fla
 
 ### Loss
 The self-supervised loss of Eq. 4.6–4.10 (`cqp_env.crf.loss`) with the weights the `loss` option names
-(`cqp_env.loss_file`: `thesis` by default, Table 4.1 with one regulariser per window), `loss_weights`
+(`cqp_env.crf.loss_file`: `thesis` by default, Table 4.1 with one regulariser per window), `loss_weights`
 overriding single fields. A step carries the regulariser's share `reg_share` says: `window` 1/b of it in
 a window of b steps (b = min(B, w + 1)), `seen` 1/(w + 1), `step` all of it. `env.loss.record()` is what
 results record of it.
@@ -53,7 +53,7 @@ Every step: `frame` (stream index served), `segment`, `window_frame` (w), `actio
 `theta_clipped`. After a window (and at reset, for frame 0): `segmented` = True, `eval_frame`,
 `eval_segment`, `eval_switch`, `eval_after_switch`, `frames_since_switch` (−1 before any switch), and — on
 frames with ground truth, every `eval_every`-th frame — `accuracy`, `macro_f1` and `metrics` (per-class
-precision/recall/accuracy/F1 and macro averages, cqp_env.metrics; undefined ratios are left out).
+precision/recall/accuracy/F1 and macro averages, cqp_env.core.metrics; undefined ratios are left out).
 With `record_timing=True` also the wall-clock seconds `grad_time`, `reward_time` (every step) and
 `segment_time` (after a window). They are off by default because they differ from run to run, and
 gymnasium's `check_env` requires two runs with the same seed and actions to give equal infos.
@@ -78,12 +78,12 @@ import numpy as np
 from gymnasium import spaces
 
 from learners import did_you_mean
-from cqp_env.classes import N_CLASSES, N_THETA, initial_theta
+from cqp_env.core.classes import N_CLASSES, N_THETA, initial_theta
 from cqp_env.crf import loss, loss_and_grad, solve_relaxed
-from cqp_env.loss_file import resolve_loss
-from cqp_env.metrics import frame_metrics
+from cqp_env.crf.loss_file import resolve_loss
+from cqp_env.core.metrics import frame_metrics
 from cqp_env.scenarios import EnvOptionError, EnvOptions, load_scenario
-from cqp_env.stream import ScenarioStream
+from cqp_env.online.scenario_frames import ScenarioStream
 
 BIG = float(np.finfo(np.float32).max)
 
@@ -141,7 +141,7 @@ class SegmentationStream(gym.Env):
         return None if self.current_stream_frame is None else self.current_stream_frame.problem
 
     def set_loss(self, loss: str = "thesis", loss_weights: dict | None = None):
-        """Use the loss `loss` names (cqp_env.loss_file; a path from the working folder — a scenario's is already
+        """Use the loss `loss` names (cqp_env.crf.loss_file; a path from the working folder — a scenario's is already
         absolute) with `loss_weights` field overrides from the next step on; between episodes, it lets a
         search over loss weights reuse one env and its opened frame sources."""
         try:

@@ -6,9 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from cqp_env.report import frame_regret
-from cqp_env.reproduce.summary import interval_entry
-from cqp_env.reproduce.tables import cell
+from cqp_env.runs.report import frame_regret
+from cqp_env.reproduce.cells import cell, interval_entry
 
 
 def learner_entry(runs, oracles, final_frames: int) -> dict:

@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from cqp_env.classes import N_CLASSES
-from cqp_env.reproduce.chapter4_runs import oracle_frame_accuracy
-from cqp_env.reproduce.summary import MACRO, TABLE_CLASSES, interval_entry
-from cqp_env.reproduce.thesis_chapter4 import TABLE_4_2, TABLE_4_3
+from cqp_env.core.classes import N_CLASSES
+from cqp_env.reproduce.chapter4.runs import oracle_frame_accuracy
+from cqp_env.reproduce.cells import MACRO, TABLE_CLASSES, interval_entry
+from cqp_env.reproduce.chapter4.thesis import TABLE_4_2, TABLE_4_3
 
 TABLE_KEYS = {**MACRO, "pixel_accuracy": "accuracy"}  # Table 4.2's four, plus overall accuracy (the oracle's)
 THETA_SHOWN = tuple(range(2 * N_CLASSES))  # Figure 4.8: unary[0..6] and on_diag[0..6]

@@ -4,7 +4,7 @@ after a switch (Figure 4.9). Where `cqp-env oracle` files lie beside the runs: h
 (oracle − frozen accuracy), each learner's regret to the oracle (oracle − learner accuracy, per frame,
 summed over frames) and its cumulative regret over frames. Each learner keeps one colour in every plot.
 
->>> from cqp_env.report import write_report
+>>> from cqp_env.runs.report import write_report
 >>> print(write_report("results"))  # doctest: +SKIP
 """
 from __future__ import annotations
@@ -17,10 +17,10 @@ from pathlib import Path
 import numpy as np
 
 import learners
-from cqp_env.classes import CLASS_NAMES, N_CLASSES
-from cqp_env.metrics import student_interval
-from cqp_env.runner import learner_slug, read_csv
-from cqp_env.storage import atomic_open, write_text_atomic
+from cqp_env.core.classes import CLASS_NAMES, N_CLASSES
+from cqp_env.core.metrics import student_interval
+from cqp_env.runs.runner import learner_slug, read_csv
+from cqp_env.core.storage import atomic_open, write_text_atomic
 
 ORACLE_PREFIX = "oracle__"  # oracle files (cqp-env oracle) lie beside the runs: <scenario>/oracle[__k=v]__seed<k>.json
 UNARY_COLUMNS = [f"theta_{i}" for i in range(N_CLASSES)]

@@ -10,7 +10,7 @@
 The env option `loss_weights` overrides single fields on top of the named loss. Results record the name,
 the file and a digest of the weights that ran (`LossChoice.record`).
 
->>> from cqp_env.loss_file import resolve_loss
+>>> from cqp_env.crf.loss_file import resolve_loss
 >>> resolve_loss("thesis-per-step", {"reg": 0.1}).weights.reg_share
 'step'
 """
@@ -25,11 +25,11 @@ from pathlib import Path
 
 import yaml
 
-from cqp_env.classes import N_CLASSES
+from cqp_env.core.classes import N_CLASSES
 from cqp_env.crf.loss import REG_SHARES, LossWeights
-from cqp_env.storage import write_text_atomic
+from cqp_env.core.storage import write_text_atomic
 
-TUNED_PATH = Path(__file__).resolve().parent / "losses" / "tuned.yaml"
+TUNED_PATH = Path(__file__).resolve().parents[1] / "losses" / "tuned.yaml"  # data, beside the packages
 BUILT_IN = {"thesis": LossWeights(), "thesis-per-step": LossWeights(reg_share="step")}
 NAMES = (*BUILT_IN, "tuned")
 FILE_KEYS = ("alpha", "lam", "lam_laser", "reg", "reg_share", "provenance")

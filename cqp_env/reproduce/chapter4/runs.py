@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from cqp_env.runner import RunTask, read_csv
+from cqp_env.runs.runner import RunTask, read_csv
 from cqp_env.scenarios import derived_mapping, load_scenario
-from cqp_env.storage import write_text_atomic
-from cqp_env.stream import StandInWarning
+from cqp_env.core.storage import write_text_atomic
+from cqp_env.online.scenario_frames import StandInWarning
 
 WORLDS = "evaluation"
 
@@ -76,7 +76,7 @@ def oracle_file(out, scenario: str, seed: int) -> Path:
 
 def prepare_worlds(scenarios, seeds, out):
     """Prepare the frames of every cut scenario's worlds of every run seed once, before workers start."""
-    from cqp_env.stream import ScenarioStream  # noqa: PLC0415
+    from cqp_env.online.scenario_frames import ScenarioStream  # noqa: PLC0415
 
     for path in scenarios:
         for seed in seeds:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from cqp_env.classes import CLASS_NAMES, N_CLASSES
-from cqp_env.reproduce.figures import pyplot, save_figure
+from cqp_env.core.classes import CLASS_NAMES, N_CLASSES
+from cqp_env.reproduce.plots import pyplot, save_figure
 
 LEARNER_STYLE = {"fixed": ("tab:blue", "CQP (fixed Θ)"), "online": ("tab:red", "online CQP"),
                  "partial": ("tab:green", "partial online CQP")}

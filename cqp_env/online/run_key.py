@@ -17,7 +17,7 @@ from pathlib import Path
 
 from cqp_env.perception.cache import load_prepared
 from cqp_env.perception.pipeline import PIPELINE_VERSION, PerceptionSettings, model_paths, models_digest
-from cqp_env.stream import ScenarioStream
+from cqp_env.online.scenario_frames import ScenarioStream
 
 
 def run_key(env, learner, seed: int) -> dict:

@@ -2,8 +2,7 @@
 oracle row, and each item's sentence on agreement."""
 from __future__ import annotations
 
-from cqp_env.reproduce.summary import MACRO
-from cqp_env.reproduce.tables import cell
+from cqp_env.reproduce.cells import MACRO, cell
 
 
 def _gain(entry) -> str:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cqp_env.reproduce.inference import PAIRWISE, theta_for
+from cqp_env.reproduce.chapter3.inference import PAIRWISE, theta_for
 
 MAX_REDUCED = 7  # 7⁷ ≈ 8·10⁵ labellings per enumeration
 TINY_SIZE = 16   # superpixels of a tiny random problem (one laser segment of up to 16)
@@ -20,7 +20,7 @@ def tiny_problems(count: int, first_seed: int = 0) -> list:
     """`count` seeded pLDA-only random problems of TINY_SIZE superpixels reducing to ≤ MAX_REDUCED nodes, with seeds."""
     from cqp_env.crf import random_problem  # noqa: PLC0415
     from cqp_env.crf.reduction import reduce_problem  # noqa: PLC0415
-    from cqp_env.reproduce.worlds import plda_problem  # noqa: PLC0415
+    from cqp_env.reproduce.chapter3.worlds import plda_problem  # noqa: PLC0415
 
     chosen, seed = [], first_seed
     while len(chosen) < count:

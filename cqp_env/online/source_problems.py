@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cqp_env.perception.cache import load_prepared, prepare_source
-from cqp_env.problem import FrameProblem
+from cqp_env.core.problem import FrameProblem
 from cqp_env.sources.kitti import RawDrive, read_label_image
 from cqp_env.sources.spec import SourceSpec, open_source
 

@@ -1,7 +1,7 @@
 """Every learner's own rate tuned with one budget under each loss (DESIGN's fair comparisons): one
-LearnerSearch (cqp_env.tune_loss) per (loss, learner) in OUT/<loss>/<learner>.yaml with its resumable journal,
-then their chosen specs gathered in OUT/learners.yaml, the file cqp_env.learner_specs reads (shipped as
-cqp_env/losses/learners.yaml). A finished search with the same budget and seeds is read back, not rerun."""
+LearnerSearch (cqp_env.runs.tune_loss) per (loss, learner) in OUT/<loss>/<learner>.yaml with its resumable journal,
+then their chosen specs gathered in OUT/learners.yaml, the file cqp_env.runs.learner_specs reads (shipped as
+cqp_env/runs/learners.yaml). A finished search with the same budget and seeds is read back, not rerun."""
 from __future__ import annotations
 
 import datetime
@@ -9,10 +9,10 @@ from pathlib import Path
 
 import yaml
 
-from cqp_env.learner_specs import read_learner_specs
-from cqp_env.loss_file import resolve_loss
-from cqp_env.storage import write_text_atomic
-from cqp_env.tune_loss import RATE_KEYS, LearnerSearch, training_scenarios, tune
+from cqp_env.runs.learner_specs import read_learner_specs
+from cqp_env.crf.loss_file import resolve_loss
+from cqp_env.core.storage import write_text_atomic
+from cqp_env.runs.tune_loss import RATE_KEYS, LearnerSearch, training_scenarios, tune
 
 
 def tunable() -> tuple:

@@ -5,7 +5,7 @@ os.replace, CSV first), so an interrupted run or sweep loses nothing finished an
 file behind. Sweeps run the cross product of scenarios × learners × seeds on a local process pool or on
 Ray, skipping finished runs.
 
->>> from cqp_env.runner import run_one
+>>> from cqp_env.runs.runner import run_one
 >>> summary = run_one("scenarios/problems_switch_small.yaml", "adagrad", seed=0, out_dir="results")  # doctest: +SKIP
 """
 from __future__ import annotations
@@ -27,13 +27,13 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 import learners
-from cqp_env.classes import N_THETA
-from cqp_env.env import SegmentationStream
-from cqp_env.run_key import run_key
+from cqp_env.core.classes import N_THETA
+from cqp_env.online.env import SegmentationStream
+from cqp_env.online.run_key import run_key
 from cqp_env.scenarios import load_scenario
-from cqp_env.storage import write_text_atomic
-from cqp_env.stream import ScenarioStream, StandInWarning
-from cqp_env.workers import ignore_interrupts
+from cqp_env.core.storage import write_text_atomic
+from cqp_env.online.scenario_frames import ScenarioStream, StandInWarning
+from cqp_env.core.workers import ignore_interrupts
 
 FRAME_COLUMNS = ("frame", "segment", "switch", "after_switch", "frames_since_switch", "loss", "segment_time",
                  "grad_time", "learner_resets")
@@ -105,7 +105,7 @@ def run_one(scenario, learner: str, seed: int, out_dir, env_options=None, cache_
         "stand_ins": [{"segment": s, "kitti": k, "stand_in": t} for s, k, t in env.stream.substitutions],
         "world_seeds": [int(seed) for seed in env.stream.world_seeds],
         "final_theta": env.theta.tolist(),
-        "loss": env.loss.record(),  # which loss ran: name, file, digest and weights (cqp_env.loss_file)
+        "loss": env.loss.record(),  # which loss ran: name, file, digest and weights (cqp_env.crf.loss_file)
         "key": key["digest"], "key_fields": key["fields"],
     })
     write_csv_atomic(task.frames_path, rows)
@@ -306,7 +306,7 @@ def sweep(tasks, backend: str = "local", workers: int = 2, address: str | None =
             # workers fork from a server that has imported the env once (spawn would import torch per worker;
             # a plain fork would copy this process's threads)
             context = multiprocessing.get_context("forkserver")
-            context.set_forkserver_preload(["torch", "cqp_env.env", "cqp_env.runner", "learners"])
+            context.set_forkserver_preload(["torch", "cqp_env.online.env", "cqp_env.runs.runner", "learners"])
             _run_pool(context, int(workers), todo, bar)
     return [t.stem for t in tasks]
 

@@ -8,8 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
-from cqp_env.classes import CLASS_COLOURS, CLASS_NAMES
-from cqp_env.storage import atomic_open, write_text_atomic
+from cqp_env.core.classes import CLASS_COLOURS, CLASS_NAMES
+from cqp_env.core.storage import write_text_atomic
+from cqp_env.reproduce.plots import pyplot, save_figure
 
 FIGURE_3_9_ITERATIONS = (0, 1, 2, 3, 4, 5, 6, 7, 8)  # the thesis shows iterations up to the 8th, then the last
 
@@ -40,26 +41,6 @@ def cqp_trace(problem, theta, pairwise: str, iterations: int) -> Trace:
         discrete.append(objective(problem, theta, labels[-1], constrained=True, pairwise=pairwise))
         mu = step.mu_next
     return Trace(labels=np.array(labels), relaxed=relaxed, discrete=discrete)
-
-
-def save_figure(figure, path) -> Path:
-    """Write a figure as PNG atomically and close it (chapters 3 and 4 share this)."""
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
-    with atomic_open(path) as handle:
-        figure.savefig(handle, format="png", dpi=100)
-    plt.close(figure)
-    return Path(path)
-
-
-def pyplot():
-    """matplotlib.pyplot on the Agg backend: figures are files, never windows."""
-    import matplotlib  # noqa: PLC0415
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
-    return plt
 
 
 def painted(problem, labels) -> np.ndarray:
@@ -110,7 +91,7 @@ def figure_3_10(trace: Trace, path, caption: str) -> Path:
 
 def write_trace_data(trace: Trace, problem, path, about: dict) -> Path:
     """The data behind Figures 3.9/3.10: per iteration J, discrete objective, accuracy and labels changed."""
-    from cqp_env.reproduce.energy import size_accuracy  # noqa: PLC0415
+    from cqp_env.reproduce.chapter3.energy import size_accuracy  # noqa: PLC0415
 
     changed = [0] + [int(np.sum(a != b)) for a, b in zip(trace.labels[1:], trace.labels[:-1])]
     rows = [{"iteration": k, "relaxed_objective": trace.relaxed[k], "objective": trace.discrete[k],

@@ -17,7 +17,7 @@ The thesis chose α and λ by a grid search, fine-tuned them by hand on labelled
 λ_l is not searched: l_laser is 0 under the CQP. The first trial is Table 4.1 with `reg_share: window` and
 the thesis's η = 0.037 (δ = 0.002, v = 10), so the search starts from the thesis and records its score.
 
-The objective of a setting is the mean prequential accuracy (cqp_env.env: each frame segmented with the Θ
+The objective of a setting is the mean prequential accuracy (cqp_env.online.env: each frame segmented with the Θ
 learned before it) over every frame adagrad-reset reaches, over the training scenarios × the choosing run
 seeds (run seed k gives segment i the world 1000 + 10·k + i). The best trial is then scored on the held-out
 run seeds, beside the thesis's setting and the frozen Θ = 1 on the same worlds.
@@ -40,11 +40,11 @@ import numpy as np
 import yaml
 from tqdm import tqdm
 
-from cqp_env.classes import CLASS_NAMES, N_CLASSES
+from cqp_env.core.classes import CLASS_NAMES, N_CLASSES
 from cqp_env.crf.loss import REG_SHARES, LossWeights
-from cqp_env.loss_file import BUILT_IN, resolve_loss, weights_mapping, write_loss_file
+from cqp_env.crf.loss_file import BUILT_IN, resolve_loss, weights_mapping, write_loss_file
 from cqp_env.scenarios import load_scenario
-from cqp_env.storage import write_text_atomic
+from cqp_env.core.storage import write_text_atomic
 
 SEARCHED_CLASSES = CLASS_NAMES[:-1]  # `unknown` keeps weight 0
 RANGES = {"alpha": (0.0, 10.0), "lam": (0.0, 5.0), "reg": (1e-3, 10.0), "lr": (3e-3, 0.5),
@@ -155,8 +155,8 @@ def _learner_spec(name: str, params: dict, rate: str = "lr") -> str:
 def episode_accuracies(scenario, setting: Setting, seed: int, cache_dir=None) -> list:
     """Prequential accuracy of every frame the learner reaches on one scenario and run seed."""
     import learners  # noqa: PLC0415
-    from cqp_env.env import SegmentationStream  # noqa: PLC0415
-    from cqp_env.runner import run_episode  # noqa: PLC0415
+    from cqp_env.online.env import SegmentationStream  # noqa: PLC0415
+    from cqp_env.runs.runner import run_episode  # noqa: PLC0415
 
     key = (str(scenario.path), scenario.name, scenario.worlds, None if cache_dir is None else str(cache_dir))
     env = _ENVS.get(key)

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from cqp_env.crf import random_problem
-from cqp_env.frame_sources import FrameSource
+from cqp_env.online.source_problems import FrameSource
 from cqp_env.scenarios import Scenario, knob_defaults
 
 

@@ -3,10 +3,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from cqp_env.metrics import student_interval
-from cqp_env.reproduce.inference import TABLE_METHODS
-from cqp_env.reproduce.summary import MACRO, TABLE_CLASSES
-from cqp_env.reproduce.thesis import METHOD_NAMES, TABLE_3_2, TABLE_3_3, TABLE_3_3_ORDER
+from cqp_env.core.metrics import student_interval
+from cqp_env.reproduce.chapter3.inference import TABLE_METHODS
+from cqp_env.reproduce.cells import MACRO, TABLE_CLASSES, cell
+from cqp_env.reproduce.chapter3.thesis import METHOD_NAMES, TABLE_3_2, TABLE_3_3, TABLE_3_3_ORDER
 
 COMPARED = (("cqp", "hop"), ("cqp", "qp"), ("cqp", "unary"))
 
@@ -14,11 +14,6 @@ COMPARED = (("cqp", "hop"), ("cqp", "qp"), ("cqp", "unary"))
 def share(value, form: str = ".0%") -> str:
     """A fraction as a percentage, or '—' when undefined."""
     return "—" if value is None else format(value, form)
-
-
-def cell(mean, half) -> str:
-    """'0.612 ± 0.030', or '—' for an undefined mean."""
-    return "—" if mean is None else f"{mean:.3f} ± {half:.3f}"
 
 
 def paired_differences(rows: dict) -> dict:
