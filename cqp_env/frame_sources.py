@@ -1,9 +1,10 @@
 """Frame segments of a scenario as CRF problems: `prepared:` folders are read, `synthetic:` and `kitti:`
 sources are run through the perception pipeline once and cached (cqp_env.perception.cache).
 
-Metrics are computed on pixels for KITTI raw drives that carry label images (`semantic/`, as simulated
-drives written by `cqp-env synth` do); otherwise on the superpixels' majority ground truth weighted by
-size (FrameProblem.gt, FrameProblem.size).
+Metrics are computed on pixels for KITTI frames that carry label images (a raw drive's `semantic/`, as simulated
+drives written by `cqp-env synth` have; a labelled-image folder; a sequence's joined pixel labels); otherwise on
+the superpixels' majority ground truth weighted by size (FrameProblem.gt, FrameProblem.size; taken from labelled
+laser points on SemanticKITTI frames without pixel labels). `cqp_env.metrics.scoring_unit` says which.
 """
 from __future__ import annotations
 
@@ -11,8 +12,18 @@ from pathlib import Path
 
 from cqp_env.perception.cache import load_prepared, prepare_source
 from cqp_env.problem import FrameProblem
-from cqp_env.sources.kitti import RawDrive, read_label_image
-from cqp_env.sources.spec import SourceSpec, open_source
+from cqp_env.sources.spec import SourceSpec, open_source, source_has_scans
+
+
+def require_scans(spec, needed_by: str) -> None:
+    """Refuse a source whose frames have no laser scans (a labelled-image folder), before any frame is prepared:
+    online learning needs laser references. `needed_by` names what asks, e.g. "segment 'city'"."""
+    spec = SourceSpec.parse(spec)
+    scans = (load_prepared(spec.folder()).manifest.get("has_scans", True) if spec.kind == "prepared"
+             else source_has_scans(spec))
+    if not scans:
+        raise ValueError(f"{needed_by}: source {spec} has no laser scans, and online learning needs laser "
+                         "references (its frames can be prepared and scored, not learnt on)")
 
 
 class FrameSource:
@@ -32,7 +43,7 @@ class FrameSource:
             # frames and seed of the simulated world come from the scenario segment, other options from the spec
             source_spec = spec.with_options(frames=int(frames), seed=int(seed)) if spec.kind == "synthetic" else spec
             self.source_spec = str(source_spec)
-            frames = min(int(frames), len(open_source(source_spec)))  # a drive may be shorter than asked
+            frames = min(int(frames), len(self._source()))  # a drive may be shorter than asked
             self.paths = prepare_source(self.source_spec, Path(cache_dir) / "prepared", frames=frames,
                                         progress=progress)
             self._problems = None
@@ -50,14 +61,11 @@ class FrameSource:
         return problem, self._pixel_labels(position, problem)
 
     def _pixel_labels(self, position: int, problem):
-        """The label image of a KITTI raw drive frame (H×W uint8, 255 = none), or None when it has none."""
+        """The label image of a KITTI frame (H×W uint8, 255 = none), or None when it has none."""
         if self.spec.kind != "kitti" or problem.superpixels is None:
             return None
-        source = self._source()
-        if not isinstance(source, RawDrive):
-            return None
-        path = source.file("semantic", position, ".png")
-        return read_label_image(path, problem.superpixels.shape) if path.exists() else None
+        labels = getattr(self._source(), "pixel_labels", None)
+        return None if labels is None else labels(position, problem.superpixels.shape)
 
     def _source(self):
         if self._opened is None:

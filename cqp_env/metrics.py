@@ -73,6 +73,16 @@ def frame_confusion(problem, labels, pixel_labels=None):
     return confusion_matrix(problem.gt[known], labels[known], problem.size[known]) if known.any() else None
 
 
+def scoring_unit(problem, pixel_labels=None) -> str:
+    """What `frame_metrics` scores a frame on: "pixels" (a label image), "superpixels" (their majority class of
+    labelled pixels, by size), "superpixels of laser points" (their majority class of labelled laser points, by
+    size: SemanticKITTI frames without pixel labels) or "none" (no ground truth)."""
+    if pixel_labels is not None:
+        return "pixels"
+    source = problem.meta.get("ground_truth", "pixels" if (problem.gt >= 0).any() else "none")
+    return {"pixels": "superpixels", "laser_points": "superpixels of laser points"}.get(source, "none")
+
+
 def frame_metrics(problem, labels, pixel_labels=None) -> dict:
     """Scores of a superpixel labelling of one frame; pixels when `pixel_labels` (H×W, 255 = none) is given.
 

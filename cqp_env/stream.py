@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from cqp_env.crf import random_problem
-from cqp_env.frame_sources import FrameSource
+from cqp_env.frame_sources import FrameSource, require_scans
 from cqp_env.scenarios import Scenario, knob_defaults
 
 
@@ -156,6 +156,7 @@ class ScenarioStream:
         if key not in self._sources:
             readers = [i for i, other in enumerate(self.source_keys) if other == key]
             needed = max(self._frames_needed(i) for i in readers)
+            require_scans(key[0], f"segment {segment.name!r}")
             self._sources[key] = FrameSource(key[0], frames=needed, seed=key[1], cache_dir=self.cache_dir)
         source = self._sources[key]
         if source.frames < segment.stop:

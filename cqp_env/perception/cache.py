@@ -84,14 +84,14 @@ def opened_source(spec):
     return open_source(spec) if isinstance(spec, (str, os.PathLike)) else spec
 
 
-def _start_worker(spec, settings_values, plda_path, fcn_path, threads):
+def _start_worker(spec, settings_values, plda_path, fcn_path, model_set, threads):
     ignore_interrupts()
     import torch
 
     if threads:
         torch.set_num_threads(threads)
     _WORKER.update(source=opened_source(spec), settings=PerceptionSettings(**settings_values),
-                   models=PerceptionModels.load(plda_path, fcn_path))
+                   models=PerceptionModels.load(plda_path, fcn_path, model_set=model_set))
 
 
 def _prepare_one(position: int, path: str, source_identity: str) -> str:
@@ -102,12 +102,20 @@ def _prepare_one(position: int, path: str, source_identity: str) -> str:
     return path
 
 
+def source_model_set(source) -> str:
+    """The shipped model set a source's frames get by default: its `provenance` ("real" or "simulated"; a source
+    object that does not say is taken as simulated)."""
+    return getattr(source, "provenance", "simulated")
+
+
 def prepare_source(spec, out_dir, frames: int | None = None, settings: PerceptionSettings | None = None,
-                   plda_path=None, fcn_path=None, workers: int = 2, progress: bool = True) -> list[Path]:
+                   plda_path=None, fcn_path=None, workers: int = 2, progress: bool = True,
+                   model_set: str | None = None) -> list[Path]:
     """Prepare the first `frames` frames (default: all) of a source into OUT/<key>/; returns the frame files.
 
     `spec` is a source spec or an opened source. Frames already cached and valid are reused; the rest
-    are built in `workers` processes.
+    are built in `workers` processes. The classifiers are shipped `model_set` ("simulated" or "real"; default:
+    the source's provenance), or the files given; the manifest and every problem's meta["models"] record them.
     """
     settings = settings or PerceptionSettings()
     if int(workers) < 1:
@@ -116,7 +124,8 @@ def prepare_source(spec, out_dir, frames: int | None = None, settings: Perceptio
     total = len(source) if frames is None else int(frames)
     if not 1 <= total <= len(source):
         raise ValueError(f"prepare_source: frames must lie in 1..{len(source)} for source {spec!r}, got {frames!r}")
-    models = PerceptionModels.load(plda_path, fcn_path)  # fails early on missing models; gives their digest
+    model_set = model_set or source_model_set(source)
+    models = PerceptionModels.load(plda_path, fcn_path, model_set=model_set)  # fails early on missing models
     directory = Path(out_dir) / cache_key(source.identity, settings, models.digest)
     directory.mkdir(parents=True, exist_ok=True)
     for stale in directory.glob("*.tmp"):  # left by an interrupted write (not one still being written)
@@ -126,7 +135,7 @@ def prepare_source(spec, out_dir, frames: int | None = None, settings: Perceptio
     missing = [i for i, path in enumerate(paths) if cached_problem(path, i, settings.hash) is None]
     bar = tqdm(total=total, initial=total - len(missing), desc=f"prepare {directory.name}", unit="frame",
                disable=not progress or not missing)  # no bar for frames already cached
-    initargs = (spec, settings.to_dict(), plda_path, fcn_path, 1 if workers > 1 else 0)
+    initargs = (spec, settings.to_dict(), plda_path, fcn_path, model_set, 1 if workers > 1 else 0)
     if workers == 1 or len(missing) <= 1:
         _WORKER.update(source=source, settings=settings, models=models)
         for i in missing:
@@ -148,7 +157,9 @@ def prepare_source(spec, out_dir, frames: int | None = None, settings: Perceptio
     _write_json(directory / MANIFEST, {"source": source.identity, "spec": spec_text,
                                        "frames": max(total, int(previous.get("frames", 0))),
                                        "settings": settings.to_dict(), "settings_hash": settings.hash,
-                                       "models_digest": models.digest, "pipeline": PIPELINE_VERSION})
+                                       "models_digest": models.digest, "models": models.record,
+                                       "has_scans": bool(getattr(source, "has_scans", True)),
+                                       "pipeline": PIPELINE_VERSION})
     return paths
 
 

@@ -1,7 +1,7 @@
 """Frame → FrameProblem (Figures 3.1 and 4.1): superpixels, features, pLDA, FCN, fusion, graph, laser segments, references.
 
 `PerceptionSettings` holds every knob and a stable hash for cache keys; `PerceptionModels` the two
-classifiers and a digest of their files. `prepare_frame` records per-stage timings in `problem.meta`.
+classifiers (a shipped model set, `simulated` or `real`, or files given) and a digest of their files. `prepare_frame` records per-stage timings in `problem.meta`.
 """
 from __future__ import annotations
 
@@ -15,15 +15,16 @@ from pathlib import Path
 
 import numpy as np
 
-from cqp_env.classes import N_CLASSES, UNLABELLED
+from cqp_env.classes import N_CLASSES
 from cqp_env.perception.association import LaserAssociation, associate_superpixels
 from cqp_env.perception.clusters import euclidean_clusters
 from cqp_env.perception.features import superpixel_features
 from cqp_env.perception.graph import build_graph, graph_layout
+from cqp_env.perception.ground_truth import superpixel_ground_truth
 from cqp_env.perception.ground import GroundPlane, GroundPlaneError, fit_ground_plane, nominal_ground_plane
 from cqp_env.perception.projection import ImageProjection, project_to_image
 from cqp_env.perception.references import agree_labels, differ_sets
-from cqp_env.perception.superpixels import slic_superpixels, superpixel_centroids, superpixel_majority, superpixel_sizes
+from cqp_env.perception.superpixels import slic_superpixels, superpixel_centroids, superpixel_sizes
 from cqp_env.perception.threads import blas_threads
 from cqp_env.perception.unary import fuse_unaries
 from cqp_env.problem import FrameProblem
@@ -93,32 +94,55 @@ class PerceptionSettings:
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-class PerceptionModels:
-    """The pLDA unary classifier and the foreground FCN (None: no FCN votes), with a digest of their files."""
+MODEL_SETS_FILE = Path(__file__).parent / "models" / "model_sets.yaml"
 
-    def __init__(self, plda, fcn, digest: str):
+
+def model_sets() -> dict:
+    """The shipped model sets (cqp_env/perception/models/model_sets.yaml): name -> {"pLDA": path, "FCN": path or
+    None}. `simulated` is fitted on the simulated world, `real` on real KITTI frames; a source's `provenance`
+    names the set its frames get by default."""
+    import yaml
+
+    with open(MODEL_SETS_FILE) as handle:
+        entries = yaml.safe_load(handle)
+    folder = MODEL_SETS_FILE.parent
+    return {name: {"pLDA": folder / entry["plda"], "FCN": None if entry.get("fcn") is None else folder / entry["fcn"]}
+            for name, entry in entries.items()}
+
+
+class PerceptionModels:
+    """The pLDA unary classifier and the foreground FCN (None: no FCN votes), with a digest of their files and
+    `record`, what ran: {"set": the model set's name, "pLDA": file, "FCN": file or None}."""
+
+    def __init__(self, plda, fcn, digest: str, record: dict | None = None):
         self.plda, self.fcn, self.digest = plda, fcn, digest
+        self.record = record or {"set": None, "pLDA": None, "FCN": None}
 
     @classmethod
-    def load(cls, plda_path=None, fcn_path=None, use_fcn: bool = True) -> "PerceptionModels":
-        """Load the model files (default: the ones shipped in cqp_env/perception/models/).
+    def load(cls, plda_path=None, fcn_path=None, use_fcn: bool = True, model_set: str = "simulated") -> "PerceptionModels":
+        """Load the model files: those of shipped `model_set` ("simulated" or "real"), or the files given.
 
-        `use_fcn=False` leaves the FCN out: unaries are the pLDA posteriors and S_1, S_6 of Eq. 4.6 stay empty.
+        `use_fcn=False` leaves the FCN out: unaries are the pLDA posteriors and S_1, S_6 of Eq. 4.6 stay empty
+        (a model set without an FCN leaves it out too).
         """
         from cqp_env.perception import fcn, plda
 
-        paths = model_paths(plda_path, fcn_path, use_fcn)
-        return cls(plda.PLDA.load(paths["pLDA"]), fcn.ForegroundFCN.load(paths["FCN"]) if use_fcn else None,
-                   models_digest(paths))
+        paths = model_paths(plda_path, fcn_path, use_fcn, model_set)
+        record = {"set": model_set, "pLDA": str(paths["pLDA"]), "FCN": str(paths["FCN"]) if "FCN" in paths else None}
+        return cls(plda.PLDA.load(paths["pLDA"]), fcn.ForegroundFCN.load(paths["FCN"]) if "FCN" in paths else None,
+                   models_digest(paths), record)
 
 
-def model_paths(plda_path=None, fcn_path=None, use_fcn: bool = True) -> dict:
-    """{"pLDA": path[, "FCN": path]} of the model files (default: the shipped ones); a missing one is an error."""
-    from cqp_env.perception import fcn, plda
-
-    paths = {"pLDA": Path(plda_path) if plda_path else plda.PRETRAINED_PATH}
-    if use_fcn:
-        paths["FCN"] = Path(fcn_path) if fcn_path else fcn.PRETRAINED_PATH
+def model_paths(plda_path=None, fcn_path=None, use_fcn: bool = True, model_set: str = "simulated") -> dict:
+    """{"pLDA": path[, "FCN": path]} of the model files (default: those of shipped `model_set`); a missing one is an
+    error."""
+    sets = model_sets()
+    if model_set not in sets:
+        raise ValueError(f"model set {model_set!r} is not shipped (known: {', '.join(sets)})")
+    shipped = sets[model_set]
+    paths = {"pLDA": Path(plda_path) if plda_path else shipped["pLDA"]}
+    if use_fcn and (fcn_path or shipped["FCN"]):
+        paths["FCN"] = Path(fcn_path) if fcn_path else shipped["FCN"]
     for name, path in paths.items():
         if not path.is_file():
             raise FileNotFoundError(f"{path}: {name} model file not found (train one with `cqp-env train` / `train-fcn`)")
@@ -154,7 +178,7 @@ def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels)
 
     image = frame.image
     pool = _side_threads()
-    laser_job = pool.submit(_timed, laser_scan, frame, image.shape[:2], settings)
+    laser_job = pool.submit(_timed, laser_scan, frame, image.shape[:2], settings) if frame.has_scan else None
     fcn_job = None if models.fcn is None else pool.submit(_timed, models.fcn.predict, image)
     superpixels, m = slic_superpixels(image, settings.n_segments, settings.compactness)
     size = superpixel_sizes(superpixels, m)
@@ -164,7 +188,7 @@ def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels)
     features = superpixel_features(image, superpixels, m, centroids, size)
     lap("features")
     # joined before pLDA's product: RANSAC's one-thread BLAS limit (laser_scan) holds for the whole process
-    (scan, laser_seconds), laser_wait = _joined(laser_job)
+    (scan, laser_seconds), laser_wait = _joined(laser_job) if laser_job else ((None, 0.0), 0.0)
     plda = models.plda.predict_proba(features)
     fcn_seconds = fcn_wait = 0.0
     if fcn_job is None:
@@ -177,18 +201,22 @@ def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels)
     (layout, layout_seconds), layout_wait = _joined(layout_job)
     edges, dissim, zeta = build_graph(image, superpixels, m, centroids, size, features, layout=layout)
     lap("graph", beside=layout_seconds, waited=layout_wait)
-    laser_side = laser_constraints(frame, superpixels, m, settings, scan)
-    laser = laser_side.association
+    if scan is None:  # a scanless frame: no laser segments, no ground plane and no reference labels
+        laser, laser_meta = no_laser(m), {"laser": False, "laser_points": 0, "laser_clusters": 0, "laser_groups": 0}
+        agree, differ = np.full(m, -1, dtype=np.int64), np.zeros((m, N_CLASSES), dtype=bool)
+    else:
+        laser_side = laser_constraints(frame, superpixels, m, settings, scan)
+        laser, laser_meta = laser_side.association, {"laser": True, **laser_side.meta()}
     lap("laser", beside=laser_seconds)
-    agree = agree_labels(plda, fcn, laser.laser_hit, laser.on_ground)
-    differ = differ_sets(fcn, laser.laser_hit, laser.on_ground)
-    gt = (np.full(m, -1, dtype=np.int64) if frame.labels is None
-          else superpixel_majority(frame.labels, superpixels, m, N_CLASSES, ignore=UNLABELLED)[0])
+    if scan is not None:
+        agree = agree_labels(plda, fcn, laser.laser_hit, laser.on_ground)
+        differ = differ_sets(fcn, laser.laser_hit, laser.on_ground)
+    gt, ground_truth = superpixel_ground_truth(frame, superpixels, m, settings.min_depth)
     lap("references")
     meta = {
         "drive": frame.drive, "index": int(frame.index), "timestamp": float(frame.timestamp),
-        "settings_hash": settings.hash, "models_digest": models.digest, "zeta": float(zeta),
-        **laser_side.meta(), "timings": timings,
+        "settings_hash": settings.hash, "models_digest": models.digest, "models": models.record,
+        "ground_truth": ground_truth, "zeta": float(zeta), **laser_meta, "timings": timings,
     }
     return FrameProblem(unary=unary, edges=edges, dissim=dissim, group=laser.group, laser_hit=laser.laser_hit,
                         on_ground=laser.on_ground, fcn=fcn, plda=plda, agree=agree, differ=differ, gt=gt,
@@ -239,6 +267,11 @@ class LaserConstraints(LaserScan):
         return {"ground_height": float(self.plane.height), "ground_fitted": bool(self.plane.fitted),
                 "laser_points": len(self.projection), "laser_clusters": int(self.cluster.max(initial=-1)) + 1,
                 "laser_groups": int(self.association.group.max(initial=-1)) + 1}
+
+
+def no_laser(m: int) -> LaserAssociation:
+    """The association of a scanless frame: no superpixel is hit, on the ground or in a laser segment."""
+    return LaserAssociation(np.zeros(m, bool), np.zeros(m, bool), np.full(m, -1, dtype=np.int64), np.zeros(m, np.int64))
 
 
 def laser_scan(frame, image_shape, settings: PerceptionSettings) -> LaserScan:

@@ -36,13 +36,15 @@ class Calibration:
 class Frame:
     """A camera image (H×W×3 uint8) and scan (N×4 float32: x, y, z, reflectance) with calibration.
 
+    A scanless frame (a labelled image without laser) has 0×4 `points` and may have no `calib` (None).
+
     `labels` is the optional ground-truth class image (H×W uint8, 255 = unlabelled) and
     `point_labels` the optional per-point class (N uint8), both with the ids of `cqp_env.classes`.
     """
 
     image: np.ndarray
     points: np.ndarray
-    calib: Calibration
+    calib: Calibration | None
     drive: str = ""
     index: int = 0
     timestamp: float = 0.0
@@ -55,7 +57,14 @@ class Frame:
             raise ValueError(f"Frame.image must be H×W×3 uint8, got {self.image.shape} {self.image.dtype}")
         if self.points.ndim != 2 or self.points.shape[1] != 4:
             raise ValueError(f"Frame.points must be N×4, got {self.points.shape}")
+        if self.calib is None and len(self.points):
+            raise ValueError(f"Frame.calib is needed to project its {len(self.points)} points")
         if self.labels is not None and self.labels.shape != self.image.shape[:2]:
             raise ValueError(f"Frame.labels must be {self.image.shape[:2]}, got {self.labels.shape}")
         if self.point_labels is not None and self.point_labels.shape != (len(self.points),):
             raise ValueError(f"Frame.point_labels must have {len(self.points)} entries, got {self.point_labels.shape}")
+
+    @property
+    def has_scan(self) -> bool:
+        """Whether the frame has laser points (a scanless frame has no laser constraints or references)."""
+        return len(self.points) > 0

@@ -1,9 +1,12 @@
 """Source specs: where frames come from, written as one string in scenario files and on the command line,
 parsed once into a `SourceSpec` (kind, argument, options).
 
-- `kitti:<path>` (or a bare `<path>` on the command line): a KITTI raw drive folder
-  `.../<date>/<date>_drive_<id>_sync` -> `RawDrive`, or a KITTI object folder holding `training/` (or the
-  `training` folder itself) -> `ObjectDataset`
+- `kitti:<path>` (or a bare `<path>` on the command line), the layout found in this order: a KITTI raw drive
+  folder `.../<date>/<date>_drive_<id>_sync` -> `RawDrive`; a KITTI object folder holding `training/` (or the
+  `training` folder itself) -> `ObjectDataset`; an odometry / SemanticKITTI sequence `ROOT/sequences/SS` (a
+  `calib.txt` file) -> `OdometrySequence`; a labelled-image folder (`image/`, `label/`) -> `LabelledImages`
+- `kitti:ROOT/sequences/SS?pixel_labels=PATH`: the sequence with the dense pixel labels of labelled-image folder
+  PATH joined by the name `SS_FFFFFF.png` (PATH relative to the scenario file, like the sequence's)
 - `kitti:<date>_drive_<id>` (no `/`): the raw drive `<root>/<date>/<date>_drive_<id>_sync` under the KITTI root
   ($CQP_ENV_KITTI, else the repository's `data/kitti/`, beside `scenarios/`)
 - `prepared:<dir>`: frames prepared by `cqp-env prepare` (read by cqp_env.frame_sources)
@@ -24,9 +27,10 @@ from pathlib import Path
 from urllib.parse import parse_qsl
 
 from cqp_env.sources.frame import Frame
-from cqp_env.sources.kitti import DRIVE_NAME, KittiFormatError, ObjectDataset, RawDrive
+from cqp_env.sources.kitti import DRIVE_NAME, KittiFormatError, LabelledImages, ObjectDataset, OdometrySequence, RawDrive
 
 KINDS = ("kitti", "prepared", "synthetic")
+KITTI_OPTIONS = ("pixel_labels",)  # options of a kitti: spec, in canonical order; only odometry sequences take one
 SYNTHETIC_DEFAULTS = {"frames": 100, "seed": 0, "resolution": 0.17, "shift": ()}  # in canonical order
 DRIVE_ID = re.compile(r"(?P<date>\d{4}_\d{2}_\d{2})_drive_(?P<drive>[\w.+-]+)")  # a folder name ends in _sync instead
 KITTI_ROOT_VARIABLE = "CQP_ENV_KITTI"
@@ -45,7 +49,8 @@ def kitti_root() -> Path:
 @dataclass(frozen=True)
 class SourceSpec:
     """A parsed source spec: `kind` (kitti, prepared, synthetic), its `argument` (a path, a drive id or a
-    profile) and, for the simulated world, the `options` given as (name, value) pairs in canonical order."""
+    profile) and the `options` given as (name, value) pairs in canonical order (the simulated world's, or a
+    sequence's `pixel_labels` folder)."""
 
     kind: str
     argument: str
@@ -62,11 +67,13 @@ class SourceSpec:
             kind, argument = "kitti", text
         elif kind not in KINDS:
             raise SourceSpecError(f"source {text!r}: unknown kind {kind!r} (known: {', '.join(KINDS)})")
+        if kind == "kitti":
+            argument, _, query = argument.partition("?")
         if kind != "synthetic":
             if not argument:
                 raise SourceSpecError(f"source {text!r}: no {'folder' if kind == 'prepared' else 'folder or drive'} "
                                       f"after '{kind}:'")
-            return cls(kind, argument)
+            return cls(kind, argument, _parse_kitti_options(text, query) if kind == "kitti" else ())
         profile, _, query = argument.partition("?")
         if not profile:
             raise SourceSpecError(f"source {text!r}: no profile after 'synthetic:'")
@@ -77,8 +84,8 @@ class SourceSpec:
         return f"{self.kind}:{self.argument}" + (f"?{options}" if options else "")
 
     def option(self, name: str):
-        """A synthetic option's value: as given, else its default."""
-        return dict(self.options).get(name, SYNTHETIC_DEFAULTS[name])
+        """An option's value: as given, else its default (None for a kitti: option)."""
+        return dict(self.options).get(name, None if self.kind == "kitti" else SYNTHETIC_DEFAULTS[name])
 
     def with_options(self, **values) -> SourceSpec:
         """This synthetic spec with some options set (e.g. a scenario segment's frames and seed)."""
@@ -99,11 +106,12 @@ class SourceSpec:
         return (match["date"], match["drive"]) if match and not self.argument.endswith("_sync") else None
 
     def resolved(self, base) -> SourceSpec:
-        """The spec with its relative path (a folder or a profile file) made absolute against folder `base`."""
+        """The spec with its relative paths (a folder or a profile file, a `pixel_labels` folder) made absolute
+        against folder `base`."""
+        options = tuple((key, _absolute(value, base) if key == "pixel_labels" else value) for key, value in self.options)
         if self.drive_id or (self.kind == "synthetic" and not self.names_profile_file):
-            return self
-        path = Path(self.argument).expanduser()
-        return replace(self, argument=str(path if path.is_absolute() else (Path(base) / path).resolve()))
+            return replace(self, options=options)
+        return replace(self, argument=_absolute(self.argument, base), options=options)
 
     def folder(self) -> Path:
         """The folder a kitti: or prepared: spec names (a drive id is looked up under the KITTI root)."""
@@ -121,6 +129,26 @@ class SourceSpec:
             return shifted(load_profile(self.argument), self.option("shift"))
         except ProfileError as error:
             raise SourceSpecError(f"source {str(self)!r}: {error}") from None
+
+
+def _absolute(path: str, base) -> str:
+    path = Path(path).expanduser()
+    return str(path if path.is_absolute() else (Path(base) / path).resolve())
+
+
+def _parse_kitti_options(text: str, query: str) -> tuple:
+    """The `?pixel_labels=PATH` option of a kitti: spec (taken as written: a path is not URL-decoded)."""
+    options = {}
+    for pair in query.split("&") if query else ():
+        key, sep, value = pair.partition("=")
+        if key not in KITTI_OPTIONS:
+            raise SourceSpecError(f"source {text!r}: unknown option {key!r} (known for kitti: {', '.join(KITTI_OPTIONS)})")
+        if not sep or not value:
+            raise SourceSpecError(f"source {text!r}: option {key!r} needs a folder ({key}=PATH)")
+        if key in options:
+            raise SourceSpecError(f"source {text!r}: option {key!r} given twice")
+        options[key] = value
+    return tuple((key, options[key]) for key in KITTI_OPTIONS if key in options)
 
 
 def _parse_options(text: str, query: str) -> tuple:
@@ -172,6 +200,8 @@ def _parse_shift(text: str, value: str) -> tuple:
 
 
 def _format_option(key: str, value) -> str:
+    if key == "pixel_labels":
+        return str(value)
     if key == "shift":
         return ",".join(f"{name}:{severity!r}" for name, severity in value)
     return repr(value) if key == "resolution" else str(value)
@@ -179,6 +209,9 @@ def _format_option(key: str, value) -> str:
 
 class SyntheticSource:
     """The first `frames` frames of one simulated drive of a spec's profile (overlays applied)."""
+
+    provenance = "simulated"
+    has_scans = True
 
     def __init__(self, spec):
         from cqp_env.sources.synthetic import SyntheticDrive  # noqa: PLC0415
@@ -226,14 +259,44 @@ def open_source(spec):
             raise SourceSpecError(f"source {text!r}: no drive folder {path} under the KITTI root "
                                   f"(${KITTI_ROOT_VARIABLE} or --kitti)")
         raise SourceSpecError(f"source {text!r}: no such folder, and not 'synthetic:<profile>'")
+    pixel_labels = spec.option("pixel_labels")
     try:
-        if DRIVE_NAME.match(path.name) or (path / "image_02").is_dir():
-            return RawDrive(path)
-        if (path / "training" / "velodyne").is_dir():
-            return ObjectDataset(path)
-        if (path / "velodyne").is_dir() and (path / "calib").is_dir():
-            return ObjectDataset(path.parent, split=path.name)
+        layout = _kitti_layout(path)
+        if pixel_labels is not None and layout is not OdometrySequence:
+            raise SourceSpecError(f"source {text!r}: option pixel_labels is for odometry sequences "
+                                  "(ROOT/sequences/SS with calib.txt), not this folder's layout")
+        if layout is OdometrySequence:
+            return OdometrySequence(path, pixel_labels=pixel_labels)
+        if layout is ObjectDataset:
+            return ObjectDataset(path) if (path / "training" / "velodyne").is_dir() else ObjectDataset(path.parent, path.name)
+        if layout is not None:
+            return layout(path)
     except KittiFormatError as error:
         raise SourceSpecError(f"source {text!r}: {error}") from error
-    raise SourceSpecError(f"source {text!r}: neither a KITTI raw drive (<date>_drive_<id>_sync) "
-                          "nor a KITTI object folder (training/velodyne)")
+    raise SourceSpecError(f"source {text!r}: neither a KITTI raw drive (<date>_drive_<id>_sync), a KITTI object "
+                          "folder (training/velodyne), an odometry sequence (calib.txt, image_2/) nor a labelled-image "
+                          "folder (image/, label/)")
+
+
+def source_has_scans(spec) -> bool:
+    """Whether a kitti: or synthetic: source's frames have laser scans, told by its layout without reading it: a
+    labelled-image folder has none, an odometry sequence has them when it has velodyne/."""
+    spec = SourceSpec.parse(spec)
+    if spec.kind != "kitti" or not spec.folder().is_dir():
+        return True
+    layout = _kitti_layout(spec.folder())
+    return layout is not LabelledImages and (layout is not OdometrySequence or (spec.folder() / "velodyne").is_dir())
+
+
+def _kitti_layout(path: Path):
+    """The reader of a KITTI folder's layout, tested in this order (an object split also has image_2/ and
+    velodyne/, so it comes before the odometry sequence), or None."""
+    if DRIVE_NAME.match(path.name) or (path / "image_02").is_dir():
+        return RawDrive
+    if (path / "training" / "velodyne").is_dir() or ((path / "velodyne").is_dir() and (path / "calib").is_dir()):
+        return ObjectDataset
+    if (path / "calib.txt").is_file():
+        return OdometrySequence
+    if (path / "image").is_dir() and (path / "label").is_dir():
+        return LabelledImages
+    return None

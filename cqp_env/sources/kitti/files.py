@@ -2,6 +2,7 @@
 malformed file is a `KittiFormatError` naming it."""
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
 import cv2
@@ -30,6 +31,15 @@ def read_bytes(path: Path) -> bytes:
         raise KittiFormatError(f"{path}: file is missing") from None
 
 
+def files_digest(paths) -> str:
+    """16-hex-digit digest of the names and bytes of some files: what a cache key holds of ground-truth files,
+    so that a relabelled frame gives a new key."""
+    digest = hashlib.sha256()
+    for path in paths:
+        digest.update(Path(path).name.encode() + b"\0" + read_bytes(Path(path)))
+    return digest.hexdigest()[:16]
+
+
 def read_velodyne(path) -> np.ndarray:
     """A Velodyne scan `.bin`: N×4 float32 (x, y, z, reflectance)."""
     data = read_bytes(Path(path))
@@ -51,16 +61,22 @@ def read_point_labels(path, n_points: int) -> np.ndarray:
 
 def read_image(path) -> np.ndarray:
     """A colour PNG as H×W×3 uint8 RGB."""
-    image = cv2.imdecode(np.frombuffer(read_bytes(Path(path)), np.uint8), cv2.IMREAD_COLOR)
+    return cv2.cvtColor(decode_png(path, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+
+
+def decode_png(path, flags=cv2.IMREAD_UNCHANGED, what: str = "a readable image") -> np.ndarray:
+    """A PNG decoded by OpenCV as it is stored (channels in BGR(A) order); an unreadable one is a KittiFormatError
+    saying it is not `what`."""
+    image = cv2.imdecode(np.frombuffer(read_bytes(Path(path)), np.uint8), flags)
     if image is None:
-        raise KittiFormatError(f"{path}: not a readable image")
-    return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+        raise KittiFormatError(f"{path}: not {what}")
+    return image
 
 
 def read_label_image(path, shape) -> np.ndarray:
     """A single-channel uint8 PNG of class ids (255 = unlabelled) of the given H×W shape."""
-    labels = cv2.imdecode(np.frombuffer(read_bytes(Path(path)), np.uint8), cv2.IMREAD_UNCHANGED)
-    if labels is None or labels.dtype != np.uint8 or labels.ndim != 2:
+    labels = decode_png(path, what="a single-channel 8-bit label image")
+    if labels.dtype != np.uint8 or labels.ndim != 2:
         raise KittiFormatError(f"{path}: not a single-channel 8-bit label image")
     if labels.shape != tuple(shape):
         raise KittiFormatError(f"{path}: label image is {labels.shape}, the camera image is {tuple(shape)}")

@@ -92,6 +92,9 @@ class ObjectDataset:
     ['Truck', 'Car', 'Cyclist']
     """
 
+    provenance = "real"
+    has_scans = True
+
     def __init__(self, root, split: str = "training"):
         self.root = Path(root)
         self.path = self.root / split
@@ -132,7 +135,7 @@ class ObjectDataset:
         image = read_image(self.file("image_2", index, ".png"))
         points = read_velodyne(self.file("velodyne", index, ".bin"))
         return Frame(image=image, points=points, calib=self.calibration(index), drive=self.path.name,
-                     index=self.ids[index], meta={"source": "kitti_object"})
+                     index=self.ids[index], meta={"source": "kitti_object", "provenance": self.provenance})
 
     def labels(self, index: int) -> list[ObjectLabel]:
         """The object labels of the i-th frame."""

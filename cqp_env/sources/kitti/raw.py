@@ -43,13 +43,16 @@ def read_timestamps(path, day: datetime) -> np.ndarray:
 
 
 DRIVE_NAME = re.compile(r"^(?P<date>\d{4}_\d{2}_\d{2})_drive_(?P<drive>.+)_sync$")
+# left in a drive folder by `cqp-env synth`: the frames are simulated (DESIGN: models are chosen by provenance)
+SIMULATED_MARKER = "simulated-by-cqp-env.txt"
 
 
 class RawDrive:
     """A synchronised KITTI raw drive `ROOT/<date>/<date>_drive_<id>_sync`, frame by frame.
 
     Calibration comes from `ROOT/<date>/calib_*.txt`; optional `semantic/` label images and
-    `velodyne_labels/` per-point classes become `Frame.labels` / `Frame.point_labels`.
+    `velodyne_labels/` per-point classes become `Frame.labels` / `Frame.point_labels`. `provenance` is
+    "simulated" for a drive written by `cqp-env synth` (it holds SIMULATED_MARKER), else "real".
     `Frame.timestamp` is the camera time in seconds since midnight of the recording date; `meta["pose"]`
     the IMU's 4×4 pose from OXTS (KITTI devkit's Mercator projection), translated so that frame 0 is at 0.
 
@@ -85,6 +88,13 @@ class RawDrive:
                 raise KittiFormatError(f"{self.file(folder, missing, suffix)}: file is missing "
                                        f"(frame {missing} of the {len(self)} in {folder}/timestamps.txt)")
 
+    has_scans = True
+
+    @property
+    def provenance(self) -> str:
+        """"simulated" for a drive `cqp-env synth` wrote (SIMULATED_MARKER in its folder), else "real"."""
+        return "simulated" if (self.path / SIMULATED_MARKER).is_file() else "real"
+
     @property
     def name(self) -> str:
         """The drive folder's name, `<date>_drive_<id>_sync`."""
@@ -105,6 +115,11 @@ class RawDrive:
         """Path of frame `index` in a data folder such as `image_02` (KITTI's %010d numbering)."""
         return self.path / folder / "data" / f"{index:010d}{suffix}"
 
+    def pixel_labels(self, index: int, shape):
+        """The `semantic/` label image of frame `index` (H×W uint8, 255 = none), or None when it has none."""
+        path = self.file("semantic", index, ".png")
+        return read_label_image(path, shape) if path.exists() else None
+
     @cached_property
     def _oxts_origin(self):
         """Mercator scale and position of the first OXTS packet, the origin of every frame's pose."""
@@ -118,11 +133,10 @@ class RawDrive:
             raise IndexError(f"{self.path}: frame {index} out of range 0..{len(self) - 1}")
         image = read_image(self.file("image_02", index, ".png"))
         points = read_velodyne(self.file("velodyne_points", index, ".bin"))
-        labels_path = self.file("semantic", index, ".png")
-        labels = read_label_image(labels_path, image.shape[:2]) if labels_path.exists() else None
+        labels = self.pixel_labels(index, image.shape[:2])
         point_labels_path = self.file("velodyne_labels", index, ".bin")
         point_labels = read_point_labels(point_labels_path, len(points)) if point_labels_path.exists() else None
-        meta = {"source": "kitti_raw", "date": self.date, "velodyne_timestamp": float(self.velodyne_timestamps[index])}
+        meta = {"source": "kitti_raw", "provenance": self.provenance, "date": self.date, "velodyne_timestamp": float(self.velodyne_timestamps[index])}
         oxts_path = self.file("oxts", index, ".txt")
         if oxts_path.exists():
             packet = read_oxts(oxts_path)

@@ -2,7 +2,8 @@
 
 Layout under DIR: `<SYNTHETIC_DATE>/calib_{cam_to_cam,velo_to_cam,imu_to_velo}.txt` and
 `<SYNTHETIC_DATE>/<SYNTHETIC_DATE>_drive_<id>_sync/` with `image_02`, `velodyne_points`, `oxts`
-(data + timestamps.txt) plus the ground truth `semantic/data/%010d.png` and `velodyne_labels/data/%010d.bin`.
+(data + timestamps.txt) plus the ground truth `semantic/data/%010d.png` and `velodyne_labels/data/%010d.bin`, and
+the marker file `SIMULATED_MARKER` by which the reader tells a simulated drive from a real one.
 Every file is written atomically; frames whose files all exist and are listed in the timestamps are skipped,
 so an interrupted run resumes, and the same drive and seed give the same bytes, with any number of workers
 (frames are simulated in a pool of processes and written in order by the parent).
@@ -25,7 +26,7 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from cqp_env.sources.frame import Calibration
-from cqp_env.sources.kitti import EARTH_RADIUS, OXTS_FIELDS, KittiFormatError, mercator, read_oxts
+from cqp_env.sources.kitti import EARTH_RADIUS, OXTS_FIELDS, SIMULATED_MARKER, KittiFormatError, mercator, read_oxts
 from cqp_env.sources.synthetic import SyntheticDrive
 from cqp_env.storage import write_bytes_atomic
 from cqp_env.workers import ignore_interrupts
@@ -276,6 +277,9 @@ class RawDriveWriter:
             raise ValueError(f"frames must be ≥ 1 and start ≥ 0, got frames={frames}, start={start}")
         if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
             raise ValueError(f"workers must be an integer ≥ 1, got {workers!r}")
+        marker = self.path / SIMULATED_MARKER
+        if not marker.is_file():
+            write_bytes_atomic(marker, b"frames simulated by cqp-env (cqp_env.sources.synthetic), not recorded\n")
         stamps = _existing_stamps(self.path)
         todo = [k for k in range(frames) if k >= len(stamps) or not self.complete(k)]
         calibrated = False
