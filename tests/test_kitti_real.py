@@ -415,3 +415,16 @@ def test_real_scans_agree_with_the_pixel_labels_where_they_project():
             both = (points != UNLABELLED) & (pixels != UNLABELLED)
             assert both.sum() > 15000
             assert 0.90 <= (points[both] == pixels[both]).mean() <= 0.94
+
+
+def test_frame_source_hands_the_pixel_labels_of_real_layouts_to_the_metrics(tmp_path):
+    """What Chapter 3 on real frames reads: problems of a scanless folder, scored on pixels."""
+    from cqp_env.frame_sources import FrameSource
+    from cqp_env.metrics import frame_metrics
+
+    folder = labelled_folder(tmp_path / "set", colour=True)
+    source = FrameSource(f"kitti:{folder}", frames=3, cache_dir=tmp_path / "cache", progress=False)
+    problem, pixels = source.load(2)
+    np.testing.assert_array_equal(pixels, open_source(f"kitti:{folder}").frame(2).labels)
+    assert scoring_unit(problem, pixels) == "pixels"
+    assert 0 <= frame_metrics(problem, problem.unary.argmax(1), pixels)["accuracy"] <= 1

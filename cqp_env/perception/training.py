@@ -129,8 +129,9 @@ def fcn_targets(labels):
 
 
 def fcn_training_data(frames, scale=0.5, cache_dir=None, progress=True):
-    """Downscaled images (B×h×w×3 uint8) and targets (B×h×w uint8) of labelled frames of one size
-    (cached per frame in cache_dir when given)."""
+    """Downscaled images (B×h×w×3 uint8) and targets (B×h×w uint8) of labelled frames (cached per frame in
+    cache_dir when given). Frames of several sizes (KITTI odometry's 1241×376 and 1226×370) are cropped to the
+    smallest from their top left: training takes random crops of them anyway."""
 
     def compute(frame):
         labels = _frame_labels(frame, "fcn_training_data")
@@ -141,10 +142,9 @@ def fcn_training_data(frames, scale=0.5, cache_dir=None, progress=True):
     results = list(per_frame_cached(frames, compute, "fcn-data", {"scale": scale}, cache_dir, progress))
     if not results:
         raise ValueError("fcn_training_data: no frames given")
-    shapes = {r["image"].shape for r in results}
-    if len(shapes) > 1:
-        raise ValueError(f"fcn_training_data: frames come in several sizes {sorted(shapes)}; train on frames of one size")
-    return np.stack([r["image"] for r in results]), np.stack([r["target"] for r in results])
+    height, width = (min(r["image"].shape[axis] for r in results) for axis in (0, 1))
+    return (np.stack([r["image"][:height, :width] for r in results]),
+            np.stack([r["target"][:height, :width] for r in results]))
 
 
 def class_weights(targets, power=0.25):
