@@ -428,3 +428,18 @@ def test_frame_source_hands_the_pixel_labels_of_real_layouts_to_the_metrics(tmp_
     np.testing.assert_array_equal(pixels, open_source(f"kitti:{folder}").frame(2).labels)
     assert scoring_unit(problem, pixels) == "pixels"
     assert 0 <= frame_metrics(problem, problem.unary.argmax(1), pixels)["accuracy"] <= 1
+
+
+def test_train_commands_fit_on_a_labelled_folder_and_record_the_provenance(tmp_path, capsys):
+    import json
+
+    folder = labelled_folder(tmp_path / "set", colour=True)  # three frames of three sizes
+    assert cli.main(["train", "--source", f"kitti:{folder}", "--out", str(tmp_path / "plda"), "--segments", "60"]) == 0
+    record = json.loads((tmp_path / "plda" / "plda.json").read_text())
+    assert record["frames"] == ["00_000020", "05_000160", "street"]
+    assert record["sources"][0]["provenance"] == "real" and record["command"].startswith("cqp-env train --source kitti:")
+    assert PLDA.load(tmp_path / "plda" / "plda.npz").predict_proba(np.zeros((1, 506))).shape == (1, 7)
+    assert cli.main(["train-fcn", "--source", f"kitti:{folder}", "--out", str(tmp_path / "fcn"), "--epochs", "1",
+                     "--scale", "1"]) == 0
+    assert json.loads((tmp_path / "fcn" / "fcn.json").read_text())["frames"] == record["frames"]
+    ForegroundFCN.load(tmp_path / "fcn" / "fcn.npz")

@@ -2,10 +2,11 @@
 from __future__ import annotations
 
 from collections import Counter
+from pathlib import Path
 
 from cqp_env.commands import add_kitti_option, parse_overrides
 from cqp_env.perception.cache import opened_source, prepare_source, source_model_set
-from cqp_env.perception.pipeline import PerceptionSettings, model_sets
+from cqp_env.perception.pipeline import MODEL_SETS_FILE, PerceptionSettings, model_sets
 from cqp_env.problem import FrameProblem
 
 GROUND_TRUTH = {"pixels": "label images, scored on pixels", "laser_points": "labelled laser points, scored on superpixels",
@@ -45,9 +46,17 @@ def run(args) -> int:
     print(f"{len(paths)} frames prepared in {paths[0].parent}")
     print(f"  frames: {getattr(source, 'provenance', 'simulated')}, "
           f"{'with laser scans' if getattr(source, 'has_scans', True) else 'no laser scans (no laser references)'}; "
-          f"classifiers: {model_set} (pLDA {models['pLDA']}, FCN {models['FCN'] or 'none'})")
+          f"classifiers: {model_set} (pLDA {_shown(models['pLDA'])}, FCN {_shown(models['FCN'])})")
     print("  ground truth: " + ", ".join(f"{GROUND_TRUTH[name]} ({count} frames)" for name, count in sorted(truth.items())))
     print(f"  mean per frame: {sum(p.m for p in problems) / len(problems):.0f} superpixels, "
           f"{sum(p.n_groups for p in problems) / len(problems):.1f} laser segments, "
           f"{sum(int((p.agree >= 0).sum()) for p in problems) / len(problems):.0f} reference labels")
     return 0
+
+
+def _shown(path) -> str:
+    """A model file as printed: shipped ones relative to the package's models folder."""
+    if path is None:
+        return "none"
+    shipped = MODEL_SETS_FILE.parent
+    return f"shipped {Path(path).relative_to(shipped)}" if Path(path).is_relative_to(shipped) else str(path)

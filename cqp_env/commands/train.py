@@ -32,14 +32,14 @@ def configure(parser):
                              "and its provenance")
 
 
-def provenance(sources, frames, command: str, n_samples: int, accuracy: float) -> dict:
-    """What a fitted model was made from: the sources (identity, provenance), the frames and the command."""
+def provenance(sources, frames, command: str, **figures) -> dict:
+    """What a fitted model was made from: the sources (identity, provenance), the frames (a FrameSelection), the
+    command, and figures of the fit."""
     return {"command": command, "fitted": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
             "sources": [{"identity": source.identity, "provenance": getattr(source, "provenance", "simulated")}
                         for source in sources],
             "frames": [source.names[i] if hasattr(source, "names") else f"{source.identity}#{i}"
-                       for source, i in frames.items],
-            "superpixels": n_samples, "training_accuracy": round(accuracy, 4)}
+                       for source, i in frames.items], **figures}
 
 
 def run(args) -> int:
@@ -66,7 +66,8 @@ def run(args) -> int:
     command = " ".join(["cqp-env train", *(f"--source {shlex.quote(spec)}" for spec in args.source),
                         f"--every {args.every} --segments {args.segments} --min-share {args.min_share} "
                         f"--solver {args.solver}"])
-    record = json.dumps(provenance(sources, frames, command, n, accuracy), indent=1)
+    record = json.dumps(provenance(sources, frames, command, superpixels=n, training_accuracy=round(accuracy, 4)),
+                        indent=1)
     write_text_atomic(path.with_suffix(".json"), record + "\n")
     print(f"pLDA: {n} superpixels from {len(frames)} frames, training accuracy {accuracy:.3f} -> {path}")
     if args.install:

@@ -2,11 +2,15 @@
 from __future__ import annotations
 
 import json
+import shlex
 import sys
 from pathlib import Path
 
 from cqp_env.commands import add_kitti_option
+from cqp_env.commands.train import provenance
+from cqp_env.perception.pipeline import model_sets
 from cqp_env.sources import SourceSpecError, open_source
+from cqp_env.storage import write_text_atomic
 
 HELP = "train the foreground FCN (pedestrians/cyclists, vehicles) on labelled frames and write fcn.npz"
 
@@ -26,11 +30,12 @@ def configure(parser):
     parser.add_argument("--threads", type=int, default=1,
                         help="torch threads (default 1: on a shared machine one thread trains faster than two)")
     add_kitti_option(parser)
-    parser.add_argument("--install", action="store_true", help="also replace the weights shipped with the package")
+    parser.add_argument("--install", nargs="?", const="simulated", choices=tuple(model_sets()), metavar="SET",
+                        help="also replace the FCN of a shipped model set (simulated, the default, or real) and its "
+                             "provenance")
 
 
 def run(args) -> int:
-    from cqp_env.perception.fcn import PRETRAINED_PATH
     from cqp_env.perception.training import FrameSelection, evaluate_fcn, fcn_training_data, train_fcn
 
     for name in ("every", "epochs", "batch_size", "threads"):
@@ -50,10 +55,16 @@ def run(args) -> int:
 
     torch.set_num_threads(args.threads)
     out = Path(args.out)
-    images, targets = fcn_training_data(FrameSelection(sources, every=args.every), scale=args.scale, cache_dir=out / "cache")
+    frames = FrameSelection(sources, every=args.every)
+    images, targets = fcn_training_data(frames, scale=args.scale, cache_dir=out / "cache")
     model = train_fcn(images, targets, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr, scale=args.scale,
                       seed=args.seed, checkpoint=out / "fcn-checkpoint.npz")
     path = model.save(out / "fcn.npz")
+    command = " ".join(["cqp-env train-fcn", *(f"--source {shlex.quote(spec)}" for spec in args.source),
+                        f"--every {args.every} --epochs {args.epochs} --batch-size {args.batch_size} --lr {args.lr} "
+                        f"--scale {args.scale} --seed {args.seed}"])
+    record = json.dumps(provenance(sources, frames, command), indent=1) + "\n"
+    write_text_atomic(path.with_suffix(".json"), record)
     print(f"FCN trained on {len(images)} frames -> {path}")
     if heldout:
         scores = evaluate_fcn(model, FrameSelection(heldout, every=args.every))
@@ -63,6 +74,12 @@ def run(args) -> int:
                   f"({score['support']} pixels)")
         (out / "fcn-heldout.json").write_text(json.dumps({"heldout": args.heldout, "scores": scores}, indent=1))
     if args.install:
-        model.save(PRETRAINED_PATH)
-        print(f"installed as {PRETRAINED_PATH}")
+        target = model_sets()[args.install]["FCN"]
+        if target is None:
+            print(f"cqp-env train-fcn: the {args.install} model set runs without an FCN (model_sets.yaml); "
+                  "name its file there first", file=sys.stderr)
+            return 2
+        model.save(target)
+        write_text_atomic(target.with_suffix(".json"), record)
+        print(f"installed as the {args.install} model set's FCN: {target}")
     return 0

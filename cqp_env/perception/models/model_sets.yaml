@@ -6,4 +6,4 @@ simulated:
   fcn: fcn.npz
 real:
   plda: real/plda.npz
-  fcn: fcn.npz  # the simulator's FCN until the leave-one-sequence-out comparison (docs/kitti_io.md) decides
+  fcn: real/fcn.npz  # chosen over the simulator's FCN and no FCN by leave-one-sequence-out (docs/kitti_real.md)
