@@ -73,13 +73,13 @@ def main():
         source = write_text_atomic(Path(args.out) / f"{mapping['name']}.yaml", yaml.safe_dump(mapping, sort_keys=False))
     worlds = []
     for seed in args.seeds:
-        path = scenario_for_run(source, seed, args.worlds, args.out)
-        env = SegmentationStream(path, cache_dir=args.cache)
+        scenario = scenario_for_run(source, seed, args.worlds, args.out)
+        env = SegmentationStream(scenario, cache_dir=args.cache)
         env.reset(seed=seed)
         row = {"seed": seed, "world_seeds": [int(s) for s in env.stream.world_seeds], "segments": segment_scores(env)}
         if not args.no_oracle:
             budget = OracleBudget(steps=args.oracle_steps, restarts=args.oracle_restarts)
-            oracle = scenario_oracles(path, seed=seed, cache_dir=args.cache, budget=budget, progress=False)
+            oracle = scenario_oracles(scenario, seed=seed, cache_dir=args.cache, budget=budget, progress=False)
             for segment in oracle["segments"]:
                 row["segments"][segment["name"]]["oracle"] = (segment["oracle"]["macro_f1"], segment["oracle"]["accuracy"])
         worlds.append(row)

@@ -156,3 +156,62 @@ def test_bad_learner_specs_are_one_message_with_exit_2_before_any_run(tmp_path, 
     error = capsys.readouterr().err
     assert hint in error and "Traceback" not in error and len(error.strip().splitlines()) == 1
     assert not (tmp_path / "out").exists()  # nothing ran, not even the valid `frozen`
+
+
+def test_a_run_command_reads_each_yaml_file_once_and_never_reads_its_records(tmp_path, monkeypatch):
+    """`cqp-env run` of two learners over two seeds: the scenario, its loss file and its profile are each read and
+    parsed once; the run records under OUT/.scenarios/ are written, never read back."""
+    import builtins
+    import io
+
+    import yaml
+
+    from cqp_env.cli import main
+    from cqp_env.crf import LossWeights
+    from cqp_env.crf.loss_file import write_loss_file
+
+    write_loss_file(tmp_path / "loss.yaml", LossWeights(reg=0.4), {"source": "this test"})
+    (tmp_path / "dusk.yaml").write_text("extends: residential\n")
+    scenario = tmp_path / "read_once.yaml"
+    scenario.write_text("""\
+name: read_once
+segments:
+  - {name: street, source: "synthetic:dusk.yaml?resolution=0.17", frames: 2}
+  - {name: drift, problems: {m: 40, bias: [0, 0, 0, 1.0, 0, 0, 0]}, frames: 2}
+env: {B: 1, iterations: 8, loss: loss.yaml}
+worlds: training
+""")
+    reads, parses = [], []
+    open_ = io.open  # every file read goes through it (Path.read_text too)
+
+    def recorded(path):
+        if str(path).endswith((".yaml", ".yml")):
+            reads.append(Path(path).resolve())
+
+    def counting_open(file, *args, **kwargs):
+        if isinstance(file, (str, os.PathLike)):
+            recorded(file)
+        return open_(file, *args, **kwargs)
+
+    reader_init = yaml.reader.Reader.__init__
+
+    def counting_reader(self, stream):
+        parses.append(stream)
+        reader_init(self, stream)
+
+    monkeypatch.setattr(builtins, "open", counting_open)
+    monkeypatch.setattr(io, "open", counting_open)
+    monkeypatch.setattr(yaml.reader.Reader, "__init__", counting_reader)
+    out = tmp_path / "out"
+    assert main(["run", str(scenario), "--learner", "frozen", "--learner", "adagrad", "--seed", "0", "--seed", "1",
+                 "--out", str(out)]) == 0
+    assert len(list((out / "read_once").glob("*.json"))) == 4
+    records = sorted((out / ".scenarios").glob("*.yaml"))
+    assert [p.name for p in records] == ["read_once__seed0.yaml", "read_once__seed1.yaml"]
+    assert not [p for p in reads if (out / ".scenarios").resolve() in p.parents]
+    counts = {p: reads.count(p) for p in set(reads)}
+    profile = Path(__file__).resolve().parents[1] / "cqp_env" / "sources" / "synthetic" / "profiles" / "residential.yaml"
+    assert set(counts) == {scenario.resolve(), (tmp_path / "loss.yaml").resolve(), (tmp_path / "dusk.yaml").resolve(),
+                           profile.resolve()}
+    assert set(counts.values()) == {1}, counts
+    assert len(parses) == len(counts)

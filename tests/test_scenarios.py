@@ -330,13 +330,15 @@ def test_run_and_sweep_take_worlds_by_writing_each_run_seeds_worlds_into_the_sce
     from cqp_env.commands import scenario_for_run
 
     path = _write(tmp_path, WORLDS)
-    assert scenario_for_run(path, 3, None, tmp_path / "out") == str(path)
-    derived = load_scenario(scenario_for_run(path, 3, "evaluation", tmp_path / "out"))
+    assert scenario_for_run(path, 3, None, tmp_path / "out") == load_scenario(path)
+    derived = scenario_for_run(path, 3, "evaluation", tmp_path / "out")
     assert derived.name == "s.evaluation" and derived.worlds == "fixed"
     assert [s.seed for s in derived.segments] == [3030, 3031, 3032]
     assert [str(s.spec) for s in derived.segments] == [str(s.spec) for s in load_scenario(path).segments]
+    record = tmp_path / "out" / ".scenarios" / "s.evaluation__seed3.yaml"
+    assert derived.path == record and load_scenario(record) == derived  # the record loads as the scenario that ran
     own = _write(tmp_path, WORLDS + "worlds: training\n", name="t.yaml")
-    derived = load_scenario(scenario_for_run(own, 2, None, tmp_path / "out"))
+    derived = scenario_for_run(own, 2, None, tmp_path / "out")
     assert derived.name == "t" and [s.seed for s in derived.segments] == [1020, 1021, 1022]
     with pytest.raises(ScenarioError, match="worlds: must be one of"):
         scenario_for_run(path, 0, "testing", tmp_path / "out")

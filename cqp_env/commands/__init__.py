@@ -6,7 +6,7 @@ import yaml
 
 import learners
 from cqp_env.online.env import SegmentationStream
-from cqp_env.scenarios import WORLDS, fixed_worlds_mapping, load_scenario
+from cqp_env.scenarios import WORLDS, Scenario, fixed_worlds, load_scenario
 from cqp_env.core.storage import write_text_atomic
 
 
@@ -36,19 +36,23 @@ def add_worlds_option(parser):
                              "default: the scenario's")
 
 
-def scenario_for_run(path, seed: int, worlds, out) -> str:
-    """The scenario file a run with seed k reads: the file itself when its worlds are fixed and kept, else a copy
-    under OUT/.scenarios/ with the worlds of run seed k written into its segments' seeds (which records them)."""
-    if load_scenario(path).worlds == "fixed" and worlds in (None, "fixed"):
-        return str(path)
-    mapping = fixed_worlds_mapping(path, seed, worlds)
-    target = Path(out) / ".scenarios" / f"{mapping['name']}__seed{seed}.yaml"
-    return str(write_text_atomic(target, yaml.safe_dump(mapping, sort_keys=False)))
+def scenario_for_run(scenario, seed: int, worlds, out) -> Scenario:
+    """The scenario a run with seed k runs (a Scenario, or a file read now): itself when its worlds are fixed and
+    kept, else the scenario with the worlds of run seed k set as its segments' seeds (`fixed_worlds`), recorded
+    as OUT/.scenarios/<name>__seed<k>.yaml — a record for the user; nothing reads it back."""
+    scenario = load_scenario(scenario)
+    if scenario.worlds == "fixed" and worlds in (None, "fixed"):
+        return scenario
+    fixed = fixed_worlds(scenario, seed, worlds)
+    target = Path(out) / ".scenarios" / f"{fixed.name}__seed{seed}.yaml"
+    write_text_atomic(target, yaml.safe_dump(fixed.document, sort_keys=False))
+    return dataclasses.replace(fixed, path=target)
 
 
 def check_runs(scenarios, learner_specs, overrides: dict, seeds=None, worlds=None) -> list:
     """Every scenario, learner spec, `--set` option and run seed of a command, checked before any work starts;
-    returns the loaded scenarios. A bad one is a ValueError naming it, with a close match where there is one."""
+    returns the loaded scenarios, the ones the command runs (each file is read here, once). A bad one is a
+    ValueError naming it, with a close match where there is one."""
     for spec in learner_specs or ():
         learners.check_spec(spec)
     loaded = []

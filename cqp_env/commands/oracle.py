@@ -38,8 +38,9 @@ def run(args) -> int:
         budget = OracleBudget(**parse_overrides(args.budget))
     except TypeError as error:
         raise ValueError(f"--budget: {error}") from None
-    for seed in args.seed if args.seed is not None else load_scenario(args.scenario).seeds:
-        scenario = load_scenario(scenario_for_run(args.scenario, seed, args.worlds, args.out))  # as `run` reads it
+    loaded = load_scenario(args.scenario)
+    for seed in args.seed if args.seed is not None else loaded.seeds:
+        scenario = scenario_for_run(loaded, seed, args.worlds, args.out)  # as `run` runs it
         path = oracle_path(args.out, scenario.name, seed, overrides)
         if path.exists() and not args.force:
             print(f"{path}: exists, skipped (--force refits)")

@@ -24,13 +24,13 @@ def run(args) -> int:
     overrides = parse_overrides(args.set)
     (scenario,) = check_runs([args.scenario], args.learner, overrides, args.seed, args.worlds)
     seeds = args.seed if args.seed is not None else scenario.seeds
-    paths = {seed: scenario_for_run(args.scenario, seed, args.worlds, args.out) for seed in seeds}
+    runs = {seed: scenario_for_run(scenario, seed, args.worlds, args.out) for seed in seeds}
     for learner in args.learner or scenario.learners:
         for seed in seeds:
-            summary = run_one(paths[seed], learner, seed, args.out, overrides, cache_dir=args.cache)
+            summary = run_one(runs[seed], learner, seed, args.out, overrides, cache_dir=args.cache)
             print(f"{summary['scenario']}  {learner:<24} seed {seed}: accuracy {summary['accuracy']:.4f}  "
                   f"macro F1 {summary['macro_f1']:.4f}  recovery {summary['recovery']:.4f}")
-    folder = RunTask(paths[seeds[0]], "x", 0, args.out).stem.parent
+    folder = RunTask(runs[seeds[0]], "x", 0, args.out).stem.parent
     print(f"results: {folder}/ (a CSV per frame and a JSON summary per learner and seed); "
           f"`cqp-env report {args.out}` writes the tables and plots")
     return 0

@@ -23,9 +23,9 @@ def configure(parser):
 
 
 def run(args) -> int:
-    check_runs(args.scenarios, args.learners, parse_overrides(args.set), args.seeds, args.worlds)
+    scenarios = check_runs(args.scenarios, args.learners, parse_overrides(args.set), args.seeds, args.worlds)
     tasks = [replace(task, scenario=scenario_for_run(task.scenario, task.seed, args.worlds, args.out))
-             for task in sweep_tasks(args.scenarios, args.learners, args.seeds, args.out, parse_overrides(args.set))]
+             for task in sweep_tasks(scenarios, args.learners, args.seeds, args.out, parse_overrides(args.set))]
     sweep(tasks, backend=args.backend, workers=args.workers, address=args.address)
     print(f"{len(tasks)} runs finished in {args.out}; `cqp-env report {args.out}` summarises them")
     return 0

@@ -50,6 +50,15 @@ class LossChoice:
         """16 hex digits of the weights' content, so results under different weights are told apart."""
         return weights_digest(self.weights)
 
+    def with_overrides(self, overrides: dict | None) -> LossChoice:
+        """The same loss with `loss_weights` field overrides on top of its own; a bad field is a ValueError."""
+        overrides = dict(overrides or {})
+        try:
+            weights = LossWeights.from_mapping({**dataclasses.asdict(self.weights), **overrides})
+        except ValueError as error:
+            raise ValueError(f"loss_weights {overrides!r} on loss {self.name!r}: {error}") from None
+        return dataclasses.replace(self, weights=weights, overrides={**self.overrides, **overrides})
+
     def record(self) -> dict:
         """What a result records of the loss that ran."""
         return {"name": self.name, "path": self.path, "digest": self.digest, "overrides": dict(self.overrides),
@@ -75,6 +84,11 @@ def is_named(choice: str) -> bool:
 def resolve_loss(choice: str = "thesis", overrides: dict | None = None, base: Path | None = None) -> LossChoice:
     """The loss a scenario names (a name of NAMES, or a loss file's path relative to `base`), with the
     `loss_weights` field overrides applied; a bad name, file or field is a ValueError naming it."""
+    return named_loss(choice, base).with_overrides(overrides)
+
+
+def named_loss(choice: str = "thesis", base: Path | None = None) -> LossChoice:
+    """The loss a name or a loss file's path names, without overrides (a loss file is read here, once)."""
     if not isinstance(choice, str) or not choice:
         raise ValueError(f"loss must be one of {', '.join(NAMES)} or the path of a loss file, got {choice!r}")
     if choice in BUILT_IN:
@@ -87,12 +101,7 @@ def resolve_loss(choice: str = "thesis", overrides: dict | None = None, base: Pa
                              + (f" (did you mean {close[0]!r}?)" if close else ""))
         weights, provenance = read_loss_file(file)
         path = str(file)
-    overrides = dict(overrides or {})
-    try:
-        weights = LossWeights.from_mapping({**dataclasses.asdict(weights), **overrides})
-    except ValueError as error:
-        raise ValueError(f"loss_weights {overrides!r} on loss {choice!r}: {error}") from None
-    return LossChoice(choice, weights, path, overrides, provenance)
+    return LossChoice(choice, weights, path, {}, provenance)
 
 
 def read_loss_file(path) -> tuple:

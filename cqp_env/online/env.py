@@ -99,7 +99,12 @@ class SegmentationStream(gym.Env):
         self.options = _options(self.scenario.env, options)
         self.cache_dir = cache_dir
 
-        self.set_loss(self.options.loss, self.options.loss_weights)  # validated now, not at the first step
+        o = self.options
+        if self.scenario.loss is not None and (o.loss, o.loss_weights) == (self.scenario.env.loss,
+                                                                           self.scenario.env.loss_weights):
+            self._use_loss(self.scenario.loss)  # the loss the scenario's reading resolved (its file read then)
+        else:
+            self.set_loss(o.loss, o.loss_weights)  # validated now, not at the first step
         o = self.options
         self.action_space = spaces.Box(-o.max_delta, o.max_delta, (N_THETA,), np.float64)
         self.observation_space = spaces.Dict({
@@ -145,11 +150,15 @@ class SegmentationStream(gym.Env):
         absolute) with `loss_weights` field overrides from the next step on; between episodes, it lets a
         search over loss weights reuse one env and its opened frame sources."""
         try:
-            self.loss = resolve_loss(loss, loss_weights)
+            choice = resolve_loss(loss, loss_weights)
         except ValueError as error:
             raise ValueError(f"SegmentationStream: loss={loss!r}: {error}") from None
-        self.loss_weights = self.loss.weights
-        self.options = dataclasses.replace(self.options, loss=loss, loss_weights=dict(loss_weights or {}))
+        self._use_loss(choice)
+
+    def _use_loss(self, choice):
+        """Run the loss `choice` (a resolved LossChoice) from the next step on."""
+        self.loss, self.loss_weights = choice, choice.weights
+        self.options = dataclasses.replace(self.options, loss=choice.name, loss_weights=dict(choice.overrides))
 
     # ------------------------------------------------------------------ gymnasium API
     def reset(self, *, seed=None, options=None):

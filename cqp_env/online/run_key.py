@@ -17,15 +17,15 @@ from pathlib import Path
 
 from cqp_env.perception.cache import load_prepared
 from cqp_env.perception.pipeline import PIPELINE_VERSION, PerceptionSettings, model_paths, models_digest
-from cqp_env.online.scenario_frames import ScenarioStream
+from cqp_env.online.scenario_frames import source_keys
 
 
 def run_key(env, learner, seed: int) -> dict:
     """{"digest": 16 hex digits, "fields": what it digests} of one run of `learner` (a Learner) on `env`
     (a SegmentationStream, not yet reset) with run seed `seed`."""
     scenario = env.scenario
-    stream = ScenarioStream(scenario, run_seed=int(seed))
-    segments = [_segment_fields(segment, key) for segment, key in zip(scenario.segments, stream.source_keys)]
+    keys = source_keys(scenario, scenario.world_seeds(int(seed)))
+    segments = [_segment_fields(segment, key) for segment, key in zip(scenario.segments, keys)]
     fields = {
         "segments": segments,
         "recovery_frames": scenario.recovery_frames,

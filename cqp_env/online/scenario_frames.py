@@ -74,7 +74,7 @@ class ScenarioStream:
         self.world_seeds = scenario.world_seeds(run_seed)  # of each segment
         self.cache_dir = Path(cache_dir).expanduser() if cache_dir else default_cache_dir()
         # (spec, world seed) each segment reads, resolved once: a KITTI drive is looked for on disk here, not per frame
-        self.source_keys = tuple(self._resolve_source(k) for k in range(len(scenario.segments)))
+        self.source_keys = source_keys(scenario, self.world_seeds)
         # (segment, kitti spec, stand-in spec) of each segment whose KITTI drive is absent, warned once per process
         self.substitutions = []
         for k, segment in enumerate(scenario.segments):
@@ -163,23 +163,27 @@ class ScenarioStream:
                              f"the scenario asks for frames up to {segment.stop}")
         return source
 
-    def _resolve_source(self, k: int):
-        """(spec, world seed) that segment k reads: a KITTI drive by its folder, or its stand-in when the
-        drive is absent; None for random problems."""
-        segment = self.scenario.segments[k]
-        if segment.kind == "problems":
-            return None
-        spec = segment.spec
-        if segment.kind == "kitti":
-            folder = spec.folder()
-            spec = replace(spec, argument=str(folder)) if folder.exists() else segment.stand_in
-        return spec, self.world_seeds[k]
-
     def _frames_needed(self, k: int) -> int:
         """Frames segment k reads from its source: its range plus what a following gradual join may draw."""
         segments = self.scenario.segments
         following = segments[k + 1].blend if k + 1 < len(segments) else 0
         return segments[k].stop + following
+
+
+def source_keys(scenario: Scenario, world_seeds) -> tuple:
+    """(spec, world seed) that each segment reads in the given worlds: a KITTI drive by its folder, or its
+    stand-in when the drive is absent; None for random problems."""
+    keys = []
+    for segment, world_seed in zip(scenario.segments, world_seeds):
+        if segment.kind == "problems":
+            keys.append(None)
+            continue
+        spec = segment.spec
+        if segment.kind == "kitti":
+            folder = spec.folder()
+            spec = replace(spec, argument=str(folder)) if folder.exists() else segment.stand_in
+        keys.append((spec, world_seed))
+    return tuple(keys)
 
 
 def blend_knobs(old: dict, new: dict, t: float) -> dict:

@@ -33,8 +33,8 @@ class FrameSource:
             source_spec = spec.with_options(frames=int(frames), seed=int(seed)) if spec.kind == "synthetic" else spec
             self.source_spec = str(source_spec)
             frames = min(int(frames), len(open_source(source_spec)))  # a drive may be shorter than asked
-            self.paths = prepare_source(self.source_spec, Path(cache_dir) / "prepared", frames=frames,
-                                        progress=progress)
+            # the parsed spec, not its text, so that a simulated profile read with the scenario is not read again
+            self.paths = prepare_source(source_spec, Path(cache_dir) / "prepared", frames=frames, progress=progress)
             self._problems = None
 
     @property

@@ -24,7 +24,7 @@ from cqp_env.perception.pipeline import (
     prepare_frame,
 )
 from cqp_env.core.problem import FrameProblem, ProblemError
-from cqp_env.sources.spec import open_source
+from cqp_env.sources.spec import SourceSpec, open_source
 from cqp_env.core.storage import write_text_atomic
 from cqp_env.core.workers import ignore_interrupts
 
@@ -80,8 +80,9 @@ _WORKER = {}
 
 
 def opened_source(spec):
-    """A source spec (str or path) opened with `open_source`; an object with len(), frame(i) and identity as is."""
-    return open_source(spec) if isinstance(spec, (str, os.PathLike)) else spec
+    """A source spec (str, path or SourceSpec) opened with `open_source`; an object with len(), frame(i) and
+    identity as is."""
+    return open_source(spec) if isinstance(spec, (str, os.PathLike, SourceSpec)) else spec
 
 
 def _start_worker(spec, settings_values, plda_path, fcn_path, threads):
@@ -144,7 +145,7 @@ def prepare_source(spec, out_dir, frames: int | None = None, settings: Perceptio
     bar.close()
     # the manifest is written last, so it only ever lists frames that are all on disk
     previous = _read_manifest(directory) if (directory / MANIFEST).is_file() else {}
-    spec_text = str(spec) if isinstance(spec, (str, os.PathLike)) else source.identity
+    spec_text = str(spec) if isinstance(spec, (str, os.PathLike, SourceSpec)) else source.identity
     _write_json(directory / MANIFEST, {"source": source.identity, "spec": spec_text,
                                        "frames": max(total, int(previous.get("frames", 0))),
                                        "settings": settings.to_dict(), "settings_hash": settings.hash,

@@ -45,7 +45,7 @@ TIMING_COLUMNS = ("segment_time", "grad_time")
 class RunTask:
     """One run of a sweep: where its results go and what produces them."""
 
-    scenario: str          # path of the scenario file
+    scenario: object       # the Scenario, or the path of its file (read when the run starts)
     learner: str           # learner spec NAME[:k=v,...]
     seed: int
     out_dir: str
@@ -80,14 +80,14 @@ def learner_slug(spec: str) -> str:
 
 def run_one(scenario, learner: str, seed: int, out_dir, env_options=None, cache_dir=None, progress=True,
             position=0) -> dict:
-    """Run one learner over a scenario with one seed; write (atomically) and return its summary.
+    """Run one learner over a scenario (a Scenario, or a file read now) with one seed; write (atomically) and
+    return its summary.
 
     A finished run whose key matches (`run_key`: nothing that changes its result has changed) is not redone:
     its summary is read back. A stale or unreadable result is set aside (see `finished_summary`) and redone.
     """
     spec = load_scenario(scenario)
-    task = RunTask(str(scenario), learner, int(seed), str(out_dir), tuple(sorted((env_options or {}).items())),
-                   spec.name)
+    task = RunTask(spec, learner, int(seed), str(out_dir), tuple(sorted((env_options or {}).items())), spec.name)
     env, agent, key = _run_setup(spec, task, cache_dir)
     finished = finished_summary(task, key["digest"])
     if finished is not None:
@@ -259,14 +259,15 @@ def _jsonable(mapping: dict) -> dict:
 
 # ---------------------------------------------------------------------------------- sweeps
 def sweep_tasks(scenarios, learner_specs, seeds, out_dir, env_options=None) -> list:
-    """The cross product scenarios × learners × seeds (learners/seeds default to each scenario's own)."""
+    """The cross product scenarios × learners × seeds (learners/seeds default to each scenario's own); each
+    scenario a Scenario or a file read here, once, and carried by its tasks."""
     tasks = []
     options = tuple(sorted((env_options or {}).items()))
-    for path in scenarios:
-        scenario = load_scenario(path)
+    for source in scenarios:
+        scenario = load_scenario(source)
         for learner in learner_specs or scenario.learners:
             for seed in seeds if seeds is not None else scenario.seeds:
-                tasks.append(RunTask(str(path), learner, int(seed), str(out_dir), options, scenario.name))
+                tasks.append(RunTask(scenario, learner, int(seed), str(out_dir), options, scenario.name))
     return tasks
 
 

@@ -34,16 +34,16 @@ lives in `scenarios.model`, reading YAML with its lines in `scenarios.reader`.
 """
 from __future__ import annotations
 
+import copy
 import inspect
 import re
 from dataclasses import replace
 from pathlib import Path
 
-import yaml
 
 import learners
 from cqp_env.crf import LossWeights, random_problem
-from cqp_env.crf.loss_file import NAMES, is_named, resolve_loss
+from cqp_env.crf.loss_file import NAMES, is_named, named_loss
 from cqp_env.core.metrics import SUMMARY_METRICS
 from cqp_env.scenarios.model import (ENV_CHOICES, RANGE_RUN_SEEDS, RANGE_SEGMENTS, WORLD_RANGES, WORLDS, EnvOptionError,
                                      EnvOptions, Scenario, ScenarioError, Segment)
@@ -52,7 +52,7 @@ from cqp_env.sources.spec import KINDS, SourceSpec, SourceSpecError
 
 __all__ = ["DEFAULT_LEARNERS", "ENV_CHOICES", "RANGE_RUN_SEEDS", "RANGE_SEGMENTS", "SHIPPED_DIR", "WORLDS",
            "WORLD_RANGES", "EnvOptionError", "EnvOptions", "Scenario", "ScenarioError", "Segment", "derived_mapping",
-           "fixed_worlds_mapping", "knob_defaults", "load_scenario", "scenario_path"]
+           "fixed_worlds", "knob_defaults", "load_scenario", "scenario_path"]
 
 SEGMENT_KEYS = {"name", "source", "stand_in", "problems", "frames", "seed", "join"}
 TOP_KEYS = {"name", "description", "segments", "env", "learners", "seeds", "metrics", "recovery_frames", "worlds"}
@@ -66,7 +66,7 @@ def load_scenario(source) -> Scenario:
     if isinstance(source, Scenario):
         return source
     if isinstance(source, dict):
-        return _build(source, Reader("<scenario mapping>", {}), base=Path.cwd(), path=None)
+        return _build(copy.deepcopy(source), Reader("<scenario mapping>", {}), base=Path.cwd(), path=None)
     path = scenario_path(source)
     data, reader = read_marked(path)
     return _build(data, reader, base=path.parent, path=path)
@@ -79,12 +79,12 @@ def scenario_path(source) -> Path:
     return shipped if not path.exists() and path.parent == Path(".") and shipped.is_file() else path
 
 
-def derived_mapping(path, **changes) -> dict:
-    """A validated scenario file as a plain mapping with its paths made absolute and top-level keys replaced
-    by `changes` — to write a variant of a scenario elsewhere (e.g. a shorter one for a demo)."""
-    path = scenario_path(path)
-    scenario = load_scenario(path)
-    data = yaml.safe_load(path.read_text())
+def derived_mapping(scenario, **changes) -> dict:
+    """A validated scenario (a Scenario, or a file read now) as a plain mapping — its document as written, with
+    its paths made absolute and top-level keys replaced by `changes` — to write a variant of a scenario
+    elsewhere (e.g. a shorter one for a demo, or the record of a run's worlds)."""
+    scenario = load_scenario(scenario)
+    data = copy.deepcopy(scenario.document)
     for raw, segment in zip(data["segments"], scenario.segments):
         if "source" in raw:
             raw["source"] = str(segment.spec)
@@ -96,21 +96,24 @@ def derived_mapping(path, **changes) -> dict:
     return data
 
 
-def fixed_worlds_mapping(path, run_seed: int, worlds: str | None = None) -> dict:
-    """A scenario file as a mapping whose worlds are those run seed k gets under `worlds` (default: the
-    scenario's own), written out as each segment's `seed` with `worlds: fixed`, so that running it needs no
-    run seed to find them. Choosing other worlds than the file's appends `.<worlds>` to the scenario's name,
-    so that results on different worlds never share a folder."""
-    scenario = load_scenario(path)
+def fixed_worlds(scenario, run_seed: int, worlds: str | None = None, path=None) -> Scenario:
+    """A scenario whose worlds are those run seed k gets under `worlds` (default: the scenario's own), set as
+    each segment's `seed` with `worlds: fixed`, so that running it needs no run seed to find them; `path` is
+    where its record is (`fixed_worlds_mapping`), if written. Choosing other worlds than the file's appends
+    `.<worlds>` to the scenario's name, so that results on different worlds never share a folder."""
+    scenario = load_scenario(scenario)
     chosen = worlds or scenario.worlds
     if chosen not in WORLDS:
-        raise ScenarioError(f"{path}: worlds: must be one of {', '.join(WORLDS)} (got {chosen!r})")
+        raise ScenarioError(f"{scenario.path or scenario.name}: worlds: must be one of {', '.join(WORLDS)} "
+                            f"(got {chosen!r})")
     seeds = replace(scenario, worlds=chosen).world_seeds(run_seed)
     name = scenario.name if chosen == scenario.worlds else f"{scenario.name}.{chosen}"
-    data = derived_mapping(path, name=name, worlds="fixed")
-    for raw, seed in zip(data["segments"], seeds):
+    segments = tuple(replace(segment, seed=seed) for segment, seed in zip(scenario.segments, seeds))
+    document = derived_mapping(scenario, name=name, worlds="fixed")
+    for raw, seed in zip(document["segments"], seeds):
         raw["seed"] = seed
-    return data
+    return replace(scenario, name=name, segments=segments, worlds="fixed", document=document,
+                   path=Path(path) if path is not None else scenario.path)
 
 
 def _build(data, reader: Reader, base: Path, path) -> Scenario:
@@ -128,7 +131,7 @@ def _build(data, reader: Reader, base: Path, path) -> Scenario:
     for i, n in enumerate(names):
         if n in names[:i]:
             reader.fail(("segments", i, "name"), "segment names must be unique", n)
-    env = _env_options(data.get("env", {}), ("env",), reader, base)
+    env, loss = _env_options(data.get("env", {}), ("env",), reader, base)
     learners = tuple(reader.string_list(data["learners"], ("learners",))) if "learners" in data else DEFAULT_LEARNERS
     for i, spec in enumerate(learners):
         _check_learner(spec, ("learners", i), reader)
@@ -149,7 +152,8 @@ def _build(data, reader: Reader, base: Path, path) -> Scenario:
     description = reader.string(data["description"], ("description",)) if "description" in data else ""
     worlds = _worlds(data.get("worlds", "fixed"), reader, len(segments), seeds)
     return Scenario(name=name, segments=tuple(segments), env=env, learners=learners, seeds=seeds,
-                    metrics=metrics, recovery_frames=recovery, description=description, path=path, worlds=worlds)
+                    metrics=metrics, recovery_frames=recovery, description=description, path=path, worlds=worlds,
+                    document=data, loss=loss)
 
 
 def _worlds(value, reader: Reader, n_segments: int, seeds) -> str:
@@ -286,38 +290,37 @@ def _check_knob_value(knob, path, reader: Reader):
         reader.fail(path, "knob values must be numbers, strings, booleans or lists of them", knob)
 
 
-def _env_options(value, path, reader: Reader, base: Path) -> EnvOptions:
+def _env_options(value, path, reader: Reader, base: Path) -> tuple:
+    """(EnvOptions, the LossChoice they name with their loss_weights on top): the loss file is read here, once."""
     allowed = set(EnvOptions.__dataclass_fields__)
     reader.mapping(value, path, allowed)
     options = dict(value)
+    named = None
     if "loss" in options:  # a loss file is named relative to the scenario file
-        options["loss"] = _loss(options["loss"], path + ("loss",), reader, base)
+        options["loss"], named = _loss(options["loss"], path + ("loss",), reader, base)
     if "loss_weights" in options:
         options["loss_weights"] = _loss_weights(options["loss_weights"], path + ("loss_weights",), reader)
     try:
         env = EnvOptions(**options)
     except EnvOptionError as error:
         reader.fail(path + (error.field,), error.reason, error.value)
-    if "loss_weights" in options:
-        _check_loss(env.loss, env.loss_weights, path + ("loss_weights",), reader, shown=env.loss_weights)
-    return env
+    try:
+        loss = (named or named_loss(env.loss)).with_overrides(env.loss_weights)
+    except ValueError as error:
+        reader.fail(path + ("loss_weights",), f"invalid loss ({error})", env.loss_weights)
+    return env, loss
 
 
-def _loss(value, path, reader: Reader, base: Path) -> str:
-    """`loss:` a built-in name, or a loss file (relative to the scenario file) read and validated now."""
+def _loss(value, path, reader: Reader, base: Path) -> tuple:
+    """`loss:` a built-in name, or a loss file (relative to the scenario file) read and validated now:
+    (the name or the file's absolute path, its LossChoice)."""
     if not isinstance(value, str) or not value:
         reader.fail(path, f"must be one of {', '.join(NAMES)} or the path of a loss file", value)
     resolved = value if is_named(value) else str((base / value).expanduser().resolve())
-    _check_loss(resolved, {}, path, reader, shown=value)
-    return resolved
-
-
-def _check_loss(loss, overrides, path, reader: Reader, shown):
-    """The named loss with the overrides on top must resolve (a readable, valid loss file; valid fields)."""
     try:
-        resolve_loss(loss, overrides)
+        return resolved, named_loss(resolved)
     except ValueError as error:
-        reader.fail(path, f"invalid loss ({error})", shown)
+        reader.fail(path, f"invalid loss ({error})", value)
 
 
 def _loss_weights(value, path, reader: Reader) -> dict:

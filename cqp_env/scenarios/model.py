@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cqp_env.crf.loss_file import NAMES
+from cqp_env.crf.loss_file import NAMES, LossChoice
 from cqp_env.sources.spec import SourceSpec
 
 WORLD_RANGES = {"training": 1000, "calibration": 2000, "evaluation": 3000}  # DESIGN: three disjoint ranges
@@ -100,6 +100,10 @@ class Scenario:
     description: str = ""
     path: Path | None = None
     worlds: str = "fixed"
+    # read once with the file and carried to the runs, so that nothing reads the file or the loss file again:
+    # the document as written (a run's record under OUT/.scenarios/ is made from it) and the loss `env` names
+    document: dict | None = field(default=None, compare=False, repr=False)
+    loss: LossChoice | None = field(default=None, compare=False, repr=False)
 
     @property
     def frames(self) -> int:

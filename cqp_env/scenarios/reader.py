@@ -67,13 +67,16 @@ def read_marked(path: Path):
         text = path.read_text()
     except OSError as error:
         raise ScenarioError(f"{path}: cannot read scenario file ({error.strerror})") from None
+    loader = yaml.SafeLoader(text)  # one parse: the node tree gives the lines, the same tree gives the data
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.load(text, Loader=yaml.SafeLoader)
+        node = loader.get_single_node()
+        data = None if node is None else loader.construct_document(node)
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f"{path}:{mark.line + 1}" if mark else str(path)
         raise ScenarioError(f"{where}: not valid YAML ({getattr(error, 'problem', error)})") from None
+    finally:
+        loader.dispose()
     marks = {}
     reader = Reader(str(path), marks)
     _collect_marks(node, (), marks, reader)

@@ -85,7 +85,10 @@ class SourceSpec:
         if self.kind != "synthetic" or not set(values) <= set(SYNTHETIC_DEFAULTS):
             raise SourceSpecError(f"source {str(self)!r}: cannot set options {sorted(values)}")
         merged = {**dict(self.options), **values}
-        return replace(self, options=tuple((key, merged[key]) for key in SYNTHETIC_DEFAULTS if key in merged))
+        spec = replace(self, options=tuple((key, merged[key]) for key in SYNTHETIC_DEFAULTS if key in merged))
+        if "_profile" in self.__dict__ and "shift" not in values:  # frames, seed and resolution leave it as it is
+            object.__setattr__(spec, "_profile", self.__dict__["_profile"])
+        return spec
 
     @property
     def names_profile_file(self) -> bool:
@@ -113,14 +116,18 @@ class SourceSpec:
         return Path(self.argument).expanduser()
 
     def profile(self):
-        """The Profile a synthetic spec names, with the overlays of its `shift` applied in order."""
+        """The Profile a synthetic spec names, with the overlays of its `shift` applied in order. It is read once
+        per spec and kept with it (`with_options` passes it on), so that a scenario's profiles are read when the
+        scenario is loaded and not again by its runs, its run keys or the sources it opens."""
         from cqp_env.sources.synthetic import ProfileError, load_profile  # noqa: PLC0415 - the world is heavy
         from cqp_env.sources.synthetic.overlays import shifted  # noqa: PLC0415
 
-        try:
-            return shifted(load_profile(self.argument), self.option("shift"))
-        except ProfileError as error:
-            raise SourceSpecError(f"source {str(self)!r}: {error}") from None
+        if "_profile" not in self.__dict__:
+            try:
+                object.__setattr__(self, "_profile", shifted(load_profile(self.argument), self.option("shift")))
+            except ProfileError as error:
+                raise SourceSpecError(f"source {str(self)!r}: {error}") from None
+        return self.__dict__["_profile"]
 
 
 def _parse_options(text: str, query: str) -> tuple:
