@@ -19,6 +19,19 @@ def adadelta_step(square_avg, acc_delta, grad, theta, *, lr, rho, eps, weight_de
 class Adadelta(Learner):
     """Rate from running averages of ∇² and of past steps: no decay to zero, so it keeps adapting.
 
+    Parameters
+    ----------
+    lr : float, default 1.0
+        factor on the step (torch's 1.0).
+    rho : float, default 0.9
+        decay of the running averages.
+    eps : float, default 1e-06
+        added inside the square roots.
+    weight_decay : float, default 0.0
+        L2 penalty: weight_decay·Θ is added to the gradient.
+
+    Examples
+    --------
     >>> import learners
     >>> opt = learners.make("adadelta")
     >>> opt.reset([0.0]); float(opt.step({"theta": [0.0], "grad": [1.0], "loss": 0.0})[0])

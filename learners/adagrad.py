@@ -24,6 +24,21 @@ class Adagrad(Learner):
 
     η = 0.037 by default, the thesis's global learning rate; other defaults are torch's.
 
+    Parameters
+    ----------
+    lr : float, default 0.037
+        base learning rate η (the thesis's 0.037).
+    lr_decay : float, default 0.0
+        η is divided by 1 + (t − 1)·lr_decay at step t (torch's).
+    weight_decay : float, default 0.0
+        L2 penalty: weight_decay·Θ is added to the gradient.
+    initial_accumulator_value : float, default 0.0
+        start value of the accumulator G of squared gradients.
+    eps : float, default 1e-10
+        added to √G in the denominator.
+
+    Examples
+    --------
     >>> import learners
     >>> opt = learners.make("adagrad")
     >>> opt.reset([1.0, 1.0]); opt.step({"theta": [1.0, 1.0], "grad": [3.0, -0.5], "loss": 0.0})

@@ -21,6 +21,16 @@ class AdagradReset(Adagrad):
     is absent), after that step's update, and uses the ΔΘ this learner returned. ``state["resets"]``
     counts the resets and ``state["reset_steps"]`` lists the step numbers (1-based) at which they fired.
 
+    Parameters
+    ----------
+    lr, lr_decay, weight_decay, initial_accumulator_value, eps : as `Adagrad`'s (same defaults)
+    delta : float, default 0.002
+        the threshold δ on every |ΔΘ| component (Algorithm 6).
+    v : int, default 10
+        how many consecutive steps every |ΔΘ| must stay below δ before G is reset.
+
+    Examples
+    --------
     >>> import learners
     >>> opt = learners.make("adagrad-reset", delta=0.01, v=2)
     >>> opt.reset([1.0])

@@ -4,7 +4,7 @@ import math
 import numpy as np
 
 from learners.registry import register
-from learners.protocol import BOOLEAN, Interval, Learner
+from learners.protocol import BOOLEAN, CHECKED_BY_OWNER, Interval, Learner
 
 
 def adam_step(exp_avg, exp_avg_sq, max_exp_avg_sq, step, grad, theta, *, lr, betas, eps, weight_decay, amsgrad):
@@ -28,6 +28,21 @@ def adam_step(exp_avg, exp_avg_sq, max_exp_avg_sq, step, grad, theta, *, lr, bet
 class Adam(Learner):
     """Bias-corrected first and second moments of ∇; steps of about ``lr`` per component.
 
+    Parameters
+    ----------
+    lr : float, default 0.001
+        learning rate.
+    betas : tuple of float, default (0.9, 0.999)
+        decays (β1, β2) of the averages of ∇ and ∇², each in [0, 1).
+    eps : float, default 1e-08
+        added to the denominator.
+    weight_decay : float, default 0.0
+        L2 penalty: weight_decay·Θ is added to the gradient.
+    amsgrad : bool, default False
+        use the maximum of the past ∇² averages (AMSGrad).
+
+    Examples
+    --------
     >>> import learners
     >>> opt = learners.make("adam", lr=0.01)
     >>> opt.reset([0.0]); float(opt.step({"theta": [0.0], "grad": [5.0], "loss": 0.0})[0])
@@ -36,7 +51,7 @@ class Adam(Learner):
 
     constraints = {
         "lr": Interval(0.0, None, "neither"),
-        "betas": None,
+        "betas": CHECKED_BY_OWNER,
         "eps": Interval(0.0, None, "left"),
         "weight_decay": Interval(0.0, None, "left"),
         "amsgrad": BOOLEAN,

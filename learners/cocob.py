@@ -28,6 +28,15 @@ class COCOB(Learner):
     Θ is a function of the gradients seen, so ΔΘ also undoes any change the environment made to Θ
     (e.g. clipping) since the last step.
 
+    Parameters
+    ----------
+    alpha : float, default 100.0
+        caps the bet while few gradients were seen (the paper's 100).
+    eps : float, default 1e-08
+        start value of the running maximum L of |∇|.
+
+    Examples
+    --------
     >>> import learners
     >>> opt = learners.make("cocob")
     >>> opt.reset([0.0])

@@ -3,6 +3,7 @@ import numpy as np
 
 from learners.registry import register
 from learners.adagrad import Adagrad
+from learners.hyperparameters import CHECKED_BY_OWNER
 from learners.detectors import make_detector
 
 
@@ -17,6 +18,16 @@ class DriftReset(Adagrad):
     a rise only (a falling loss is learning progress). ``state["resets"]`` / ``state["reset_steps"]``
     record the resets.
 
+    Parameters
+    ----------
+    lr, lr_decay, weight_decay, initial_accumulator_value, eps : as `Adagrad`'s (same defaults)
+    detector : str, default 'page-hinkley:threshold=3,delta=0.05,min_instances=10'
+        detector spec (`learners.detectors.make_detector`), e.g. ``"adwin:delta=0.01"``.
+    signal : str, default 'loss'
+        observation key whose value the detector watches (divided by its first value).
+
+    Examples
+    --------
     >>> import learners
     >>> opt = learners.make("drift-reset", detector="page-hinkley:threshold=1,min_instances=5")
     >>> opt.reset([1.0])
@@ -26,7 +37,7 @@ class DriftReset(Adagrad):
     [22]
     """
 
-    constraints = {**Adagrad.constraints, "detector": None, "signal": None}
+    constraints = {**Adagrad.constraints, "detector": CHECKED_BY_OWNER, "signal": CHECKED_BY_OWNER}
 
     def __init__(self, lr=0.037, lr_decay=0.0, weight_decay=0.0, initial_accumulator_value=0.0, eps=1e-10,
                  detector="page-hinkley:threshold=3,delta=0.05,min_instances=10", signal="loss"):

@@ -9,6 +9,12 @@ from learners.protocol import Learner
 class Frozen(Learner):
     """Always returns ΔΘ = 0, whatever the gradient.
 
+    Parameters
+    ----------
+    (none: ΔΘ = 0 needs no setting)
+
+    Examples
+    --------
     >>> import learners
     >>> learners.make("frozen").reset([1.0, 2.0])
     """

@@ -19,6 +19,17 @@ class Interval:
     closed: str = "both"  # "both", "left", "right" or "neither"
     integer: bool = False
 
+    def __post_init__(self):
+        """An interval that no value can lie in, or an unknown `closed`, is a mistake of its declaration."""
+        if self.closed not in CLOSED:
+            raise ValueError(f"Interval: closed must be one of {', '.join(CLOSED)}, got {self.closed!r}")
+        for name in ("low", "high"):
+            end = getattr(self, name)
+            if end is not None and (isinstance(end, bool) or not isinstance(end, numbers.Real) or math.isnan(end)):
+                raise ValueError(f"Interval: {name} must be a real number or None, got {end!r}")
+        if self.low is not None and self.high is not None and not self.low < self.high:
+            raise ValueError(f"Interval: low must be < high, got low={self.low!r}, high={self.high!r}")
+
     def contains(self, value) -> bool:
         if isinstance(value, bool) or not isinstance(value, numbers.Real):
             return False
@@ -39,7 +50,11 @@ class Interval:
         return f"{kind} in {lo}{low}, {high}{hi}"
 
 
+CLOSED = ("both", "left", "right", "neither")
 BOOLEAN = "boolean"  # constraint of a True/False hyperparameter
+# constraint of a hyperparameter its owner checks itself in __init__ (not None: in scikit-learn's constraints
+# None means "None is a valid value")
+CHECKED_BY_OWNER = "checked by the owner"
 
 
 def did_you_mean(word: str, options) -> str:
@@ -49,16 +64,20 @@ def did_you_mean(word: str, options) -> str:
 
 
 def check_hyperparameters(owner, constraints: dict, hyper: dict) -> None:
-    """Raise naming the parameter and the value when ``hyper`` breaks ``constraints`` (None = not checked)."""
+    """Raise naming the parameter and the value when ``hyper`` breaks ``constraints`` (`CHECKED_BY_OWNER`: the
+    owner checks it itself)."""
     for key, value in hyper.items():
         if key not in constraints:
             raise TypeError(f"{type(owner).__name__}: unknown hyperparameter {key!r}{did_you_mean(key, constraints)}; "
                             f"accepted: {', '.join(constraints)}")
         rule = constraints[key]
-        if rule is None:  # checked by the owner itself
+        if rule == CHECKED_BY_OWNER:
             continue
         if rule == BOOLEAN:
             ok, expected = isinstance(value, (bool, np.bool_)), "a boolean"
+        elif not isinstance(rule, Interval):
+            raise TypeError(f"{type(owner).__name__}.constraints[{key!r}] must be an Interval, BOOLEAN or "
+                            f"CHECKED_BY_OWNER, got {rule!r}")
         else:
             ok, expected = rule.contains(value), str(rule)
         if not ok:

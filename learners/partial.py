@@ -2,7 +2,7 @@
 import numpy as np
 
 from learners.registry import make, register
-from learners.protocol import Learner
+from learners.protocol import CHECKED_BY_OWNER, Learner
 
 
 def after_switch(obs) -> bool:
@@ -15,6 +15,15 @@ class Partial(Learner):
     """Runs ``inner`` (a registered learner name; extra hyperparameters go to it) until the first step
     whose observation reports a switch, then returns ΔΘ = 0 for the rest of the run.
 
+    Parameters
+    ----------
+    inner : str, default 'adagrad'
+        name of the registered learner that runs until the first switch.
+    **inner_hyper
+        hyperparameters of ``inner``.
+
+    Examples
+    --------
     >>> import learners
     >>> opt = learners.make("partial", inner="sgd", lr=0.5)
     >>> opt.reset([1.0])
@@ -22,7 +31,7 @@ class Partial(Learner):
     [-0.5, 0.0, 0.0]
     """
 
-    constraints = {"inner": None}
+    constraints = {"inner": CHECKED_BY_OWNER}
 
     def __init__(self, inner="adagrad", **inner_hyper):
         self.inner = make(inner, **inner_hyper)

@@ -20,17 +20,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from learners.hyperparameters import BOOLEAN, Interval, did_you_mean
+from learners.hyperparameters import BOOLEAN, CHECKED_BY_OWNER, Interval, did_you_mean
 from learners.state import Stateful
 
-__all__ = ["Learner", "Interval", "BOOLEAN", "did_you_mean"]
+__all__ = ["Learner", "Interval", "BOOLEAN", "CHECKED_BY_OWNER", "did_you_mean"]
 
 
 class Learner(Stateful):
     """Base class of a learning-rate policy: validated hyperparameters, `reset`, `step`, state I/O.
 
-    Subclasses declare ``constraints`` (hyperparameter name -> `Interval`, `BOOLEAN`, or None when the
-    subclass checks it itself), take their
+    Subclasses declare ``constraints`` (hyperparameter name -> `Interval`, `BOOLEAN`, or `CHECKED_BY_OWNER`
+    when the subclass checks it itself), take their
     hyperparameters as keyword arguments of ``__init__`` and pass them to ``super().__init__``, and
     implement `init_state(theta0)` and `update(obs, grad) -> delta`.
     """

@@ -25,6 +25,23 @@ def rmsprop_step(square_avg, grad_avg, buf, grad, theta, *, lr, alpha, eps, weig
 class RMSprop(Learner):
     """Rate lr/√E[∇²] with an exponential average (``alpha``): forgets old gradients, keeps adapting.
 
+    Parameters
+    ----------
+    lr : float, default 0.01
+        learning rate.
+    alpha : float, default 0.99
+        decay of the running average of ∇².
+    eps : float, default 1e-08
+        added to the denominator.
+    weight_decay : float, default 0.0
+        L2 penalty: weight_decay·Θ is added to the gradient.
+    momentum : float, default 0.0
+        momentum factor (0 = none).
+    centered : bool, default False
+        divide by the centred variance estimate instead.
+
+    Examples
+    --------
     >>> import learners
     >>> opt = learners.make("rmsprop", lr=0.01)
     >>> opt.reset([0.0]); float(opt.step({"theta": [0.0], "grad": [2.0], "loss": 0.0})[0])

@@ -19,6 +19,21 @@ def sgd_step(buf, grad, theta, *, lr, momentum, dampening, nesterov, weight_deca
 class SGD(Learner):
     """Θ ← Θ − lr·∇ (plus momentum); fixed rate, so it keeps adapting but must be tuned per scenario.
 
+    Parameters
+    ----------
+    lr : float, default 0.01
+        the fixed learning rate.
+    momentum : float, default 0.0
+        momentum factor (0 = none).
+    dampening : float, default 0.0
+        dampening of the momentum's gradient term.
+    nesterov : bool, default False
+        Nesterov momentum.
+    weight_decay : float, default 0.0
+        L2 penalty: weight_decay·Θ is added to the gradient.
+
+    Examples
+    --------
     >>> import learners
     >>> opt = learners.make("sgd", lr=0.1)
     >>> opt.reset([1.0]); opt.step({"theta": [1.0], "grad": [2.0], "loss": 0.0})

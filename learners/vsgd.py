@@ -36,6 +36,19 @@ class VSGD(Learner):
     curvature under noise that puts the secant of two consecutive gradients off by a factor of hundreds).
     ``state["rate"]`` holds the last per-parameter rates.
 
+    Parameters
+    ----------
+    n0 : int, default 10
+        slow-start steps (plain SGD while the averages fill up; also the memory τ's start).
+    lr0 : float, default 0.01
+        the SGD rate of the slow start.
+    h_min : float, default 0.01
+        lower bound on the curvature estimate h̄.
+    lr_max : float, default 1.0
+        upper bound on the per-parameter rate.
+
+    Examples
+    --------
     >>> import learners
     >>> opt = learners.make("vsgd", n0=2)
     >>> opt.reset([0.0])

@@ -1,5 +1,7 @@
 """The learners package: registry and specs, validation, state round trips, the reset rule, the wrappers."""
 import doctest
+import inspect
+import re
 import importlib
 import json
 
@@ -327,7 +329,8 @@ def test_drift_reset_watches_the_chosen_signal():
 @pytest.mark.parametrize("module", ["learners", "learners.frozen", "learners.sgd", "learners.adagrad",
                                     "learners.adagrad_reset", "learners.adadelta", "learners.rmsprop",
                                     "learners.adam", "learners.vsgd", "learners.cocob", "learners.drift_reset",
-                                    "learners.partial", "learners.detectors"])
+                                    "learners.partial", "learners.detectors", "learners.detectors.adwin",
+                                    "learners.detectors.page_hinkley"])
 def test_docstring_examples(module):
     result = doctest.testmod(importlib.import_module(module), optionflags=doctest.ELLIPSIS)
     assert result.failed == 0 and result.attempted > 0
@@ -384,3 +387,34 @@ def test_docs_example_policy_registers_and_steps():
     opt.reset(np.ones(2))
     delta = opt.step({"theta": np.ones(2), "grad": np.array([2.0, -1e-3]), "loss": 0.0})
     np.testing.assert_allclose(delta, [-0.1, 0.037])  # rate 0.037/2 floored to 0.05; ADAGRAD's first step
+
+
+def test_an_interval_checks_its_own_bounds_and_a_constraint_is_named():
+    from learners.hyperparameters import CHECKED_BY_OWNER, Interval, check_hyperparameters
+
+    for bad, message in (((1.0, 0.0), "low must be < high"), ((0.0, 0.0), "low must be < high"),
+                         ((0.0, float("nan")), "high must be a real number"), (("0", 1.0), "low must be a real number")):
+        with pytest.raises(ValueError, match=message):
+            Interval(*bad)
+    with pytest.raises(ValueError, match="closed must be one of both, left, right, neither"):
+        Interval(0.0, 1.0, "open")
+    assert Interval(0.0, None, "neither").contains(3.0) and not Interval(0.0, 1.0, "left").contains(1.0)
+
+    class Owner:
+        pass
+
+    check_hyperparameters(Owner(), {"x": CHECKED_BY_OWNER}, {"x": object()})  # the owner checks it
+    with pytest.raises(TypeError, match=r"Owner.constraints\['x'\] must be an Interval, BOOLEAN or CHECKED_BY_OWNER"):
+        check_hyperparameters(Owner(), {"x": None}, {"x": 1.0})  # None is not "not checked"
+
+
+def test_every_learner_and_detector_documents_its_parameters_and_an_example():
+    from learners.detectors import DETECTORS
+    from learners.registry import _REGISTRY
+
+    for cls in [c for c in [*_REGISTRY.values(), *DETECTORS.values()] if c.__module__.startswith("learners.")]:
+        doc = cls.__doc__ or ""
+        assert "Parameters\n    ----------" in doc and "Examples\n    --------\n    >>>" in doc, cls.__name__
+        named = [p for p in inspect.signature(cls.__init__).parameters if p not in ("self", "extra", "inner_hyper", "hyper")]
+        listed = {name for line in re.findall(r"^    (\w[\w, ]*) : ", doc, re.M) for name in line.split(", ")}
+        assert set(named) <= listed, (cls.__name__, set(named) - listed)

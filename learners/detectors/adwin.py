@@ -17,6 +17,26 @@ class ADWIN(DriftDetector):
     (c = ``min_window_length`` − 1, as River), checked every ``clock`` values over the bucket borders of the
     exponential histogram (at most ``max_buckets`` buckets per size). On a cut the oldest buckets are
     dropped until no cut remains, so the window keeps the data after the change (the paper's rule).
+
+    Parameters
+    ----------
+    delta : float, default 0.002
+        confidence δ of the cut test.
+    clock : int, default 32
+        values between two cut checks.
+    max_buckets : int, default 5
+        buckets per size in the exponential histogram.
+    min_window_length : int, default 5
+        least sub-window length c + 1.
+    grace_period : int, default 10
+        values seen before the first cut check.
+
+    Examples
+    --------
+    >>> from learners.detectors import ADWIN
+    >>> adwin = ADWIN(delta=0.01)
+    >>> [i for i, x in enumerate([0.0, 1.0] * 100 + [5.0, 6.0] * 25) if adwin.update(x).drift_detected]
+    [223]
     """
 
     name = "adwin"
@@ -32,7 +52,7 @@ class ADWIN(DriftDetector):
         super().__init__(delta=delta, clock=clock, max_buckets=max_buckets, min_window_length=min_window_length,
                          grace_period=grace_period)
 
-    def _initial_state(self):
+    def init_state(self):
         # buckets oldest first: sizes (counts), totals, variances (sums of squared deviations)
         return {"sizes": [], "totals": [], "variances": [], "width": 0, "total": 0.0, "variance": 0.0,
                 "tick": 0, "detections": 0}
@@ -46,7 +66,7 @@ class ADWIN(DriftDetector):
         """Mean of the current window."""
         return self.state["total"] / self.state["width"] if self.state["width"] else 0.0
 
-    def _update(self, x):
+    def update_state(self, x):
         self._insert(x)
         state = self.state
         state["tick"] += 1

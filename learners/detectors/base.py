@@ -7,7 +7,10 @@ from learners.state import Stateful
 
 
 class DriftDetector(Stateful):
-    """Base: hyperparameters validated in ``__init__``, state in ``self.state`` (JSON-able via `state_dict`)."""
+    """Base: hyperparameters validated in ``__init__``, state in ``self.state`` (JSON-able via `state_dict`).
+
+    Subclasses implement the hooks learners have too: `init_state()` (the state of a fresh stream) and
+    `update_state(x) -> bool` (take one value, say whether it completed a change)."""
 
     name = "detector"
     kind = "detector"
@@ -26,9 +29,17 @@ class DriftDetector(Stateful):
         x = float(x)
         if not math.isfinite(x):
             raise ValueError(f"{type(self).__name__}.update: value must be finite, got {x!r}")
-        self.state["drift_detected"] = self._update(x)
+        self.state["drift_detected"] = self.update_state(x)
         return self
 
     def reset(self) -> None:
         """Forget the stream seen so far."""
-        self.state = {"drift_detected": False, **self._initial_state()}
+        self.state = {"drift_detected": False, **self.init_state()}
+
+    def init_state(self) -> dict:
+        """Run-time state at the start of a stream (detector-specific)."""
+        return {}
+
+    def update_state(self, x: float) -> bool:
+        """Take one value; whether it completed a change (detector-specific)."""
+        raise NotImplementedError
