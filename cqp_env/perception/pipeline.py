@@ -5,6 +5,7 @@ classifiers (a shipped model set, `simulated` or `real`, or files given) and a d
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -14,6 +15,7 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from cqp_env.core.classes import N_CLASSES
 from cqp_env.perception.association import LaserAssociation, associate_superpixels
@@ -97,12 +99,11 @@ class PerceptionSettings:
 MODEL_SETS_FILE = Path(__file__).parent / "models" / "model_sets.yaml"
 
 
+@functools.cache
 def model_sets() -> dict:
     """The shipped model sets (cqp_env/perception/models/model_sets.yaml): name -> {"pLDA": path, "FCN": path or
     None}. `simulated` is fitted on the simulated world, `real` on real KITTI frames; a source's `provenance`
-    names the set its frames get by default."""
-    import yaml
-
+    names the set its frames get by default. Read once per process: the file is package data."""
     with open(MODEL_SETS_FILE) as handle:
         entries = yaml.safe_load(handle)
     folder = MODEL_SETS_FILE.parent
