@@ -14,6 +14,7 @@ import pytest
 from cqp_env import cli
 from cqp_env.core.classes import BUILDING, GROUND, PEDESTRIAN, SKY, UNKNOWN, UNLABELLED, VEGETATION, VEHICLE
 from cqp_env.core.metrics import scoring_unit
+from cqp_env.online.run_key import source_model_sets
 from cqp_env.perception.cache import load_prepared, prepare_source
 from cqp_env.perception.fcn import ForegroundFCN
 from cqp_env.perception.pipeline import PerceptionModels, PerceptionSettings, model_sets, prepare_frame
@@ -385,6 +386,15 @@ def test_run_on_a_source_without_scans_stops_with_one_message(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "has no laser scans, and online learning needs laser references" in err[0]
     assert not (tmp_path / "out" / ".cache" / "prepared").exists()  # stopped before preparing a frame
+
+
+def test_run_keys_digest_the_model_set_each_source_is_prepared_with(tmp_path):
+    """A run on real frames is keyed by the real models, a simulated world by the simulator's, a mix by both."""
+    sequence = sequence_folder(tmp_path)
+    keys = ((SourceSpec.parse(f"kitti:{sequence}"), 0), None, (SourceSpec.parse("synthetic:urban-traffic"), 5))
+    assert source_model_sets(keys[:1]) == ["real"]
+    assert source_model_sets(keys[1:]) == ["simulated"]
+    assert source_model_sets(keys) == ["real", "simulated"]
 
 
 # --------------------------------------------------------------------------------------------- ../shared/data

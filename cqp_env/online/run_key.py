@@ -15,9 +15,10 @@ import hashlib
 import json
 from pathlib import Path
 
-from cqp_env.perception.cache import load_prepared
+from cqp_env.perception.cache import load_prepared, source_model_set
 from cqp_env.perception.pipeline import PIPELINE_VERSION, PerceptionSettings, model_paths, models_digest
 from cqp_env.online.scenario_frames import source_keys
+from cqp_env.sources.spec import open_source
 
 
 def run_key(env, learner, seed: int) -> dict:
@@ -36,8 +37,8 @@ def run_key(env, learner, seed: int) -> dict:
         "seed": int(seed),
     }
     if any(segment.kind != "problems" for segment in scenario.segments):
-        fields["perception"] = {"models": models_digest(model_paths()), "settings": PerceptionSettings().hash,
-                                "pipeline": PIPELINE_VERSION}
+        models = " ".join(models_digest(model_paths(model_set=name)) for name in source_model_sets(keys))
+        fields["perception"] = {"models": models, "settings": PerceptionSettings().hash, "pipeline": PIPELINE_VERSION}
     text = json.dumps(fields, sort_keys=True, default=str)
     return {"digest": hashlib.sha256(text.encode()).hexdigest()[:16], "fields": fields}
 
@@ -52,6 +53,14 @@ def _segment_fields(segment, source_key) -> dict:
     spec, world_seed = source_key
     fields.update(source=str(spec), world_seed=int(world_seed), content=_source_content(spec))
     return fields
+
+
+def source_model_sets(keys) -> list[str]:
+    """The shipped model sets that the frame segments' sources are prepared with, by their frames' provenance (a
+    prepared folder's models are in its manifest, which its content digests). A simulated world is not opened
+    for it: building one takes seconds."""
+    return sorted({"simulated" if key[0].kind == "synthetic" else source_model_set(open_source(key[0]))
+                   for key in keys if key is not None and key[0].kind != "prepared"})
 
 
 def _source_content(spec) -> str:
