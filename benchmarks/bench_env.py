@@ -41,8 +41,8 @@ def step_rate(gradient, steps, warmup_frames=10, reward="after"):
                              record_timing=True)
     obs, _ = env.reset(seed=0)
     # the frames drawn up front, as prepared frames would be: drawing random problems is not timed
-    drawn = [env.stream.frame(i) for i in range(len(env.stream))]
-    env.stream.frame = drawn.__getitem__
+    drawn = [env.scenario_frames.frame(i) for i in range(len(env.scenario_frames))]
+    env.scenario_frames.frame = drawn.__getitem__
     learner = learners.make("adagrad")
     learner.reset(obs["theta"])
     for _ in range(sum(min(10, w + 1) for w in range(warmup_frames))):  # fill the window first

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from cqp_env.oracle import OracleBudget, scenario_oracles
 from cqp_env.scenarios import load_scenario
-from cqp_env.online.scenario_frames import ScenarioStream
+from cqp_env.online.scenario_frames import ScenarioFrames
 
 PROBLEMS = {"name": "bench_oracle_problems", "env": {"B": 5},
             "segments": [{"name": "drive_0071", "frames": 300, "seed": 71,
@@ -54,7 +54,7 @@ def main():
     if "simulated" in args.part:
         scenario = load_scenario(simulated(args.frames))
         wall = time.perf_counter()
-        ScenarioStream(scenario, cache_dir=args.cache).prepare()
+        ScenarioFrames(scenario, cache_dir=args.cache).prepare()
         print(f"simulated: preparing {args.frames} frames (rendering + perception, or the cache) "
               f"{time.perf_counter() - wall:.1f} s wall")
         timed("simulated urban-traffic", scenario, args.cache)

@@ -32,7 +32,7 @@ METHODS = ("plda", "unary", "cqp")
 
 def segment_scores(env):
     """{segment: {method: (mean macro F1, mean accuracy) over its frames}} for the env's stream at Θ = 1."""
-    stream, options = env.stream, env.options
+    stream, options = env.scenario_frames, env.options
     out, first = {}, 0
     for segment in env.scenario.segments:
         per_frame = {method: [] for method in METHODS}
@@ -76,7 +76,7 @@ def main():
         scenario = scenario_for_run(source, seed, args.worlds, args.out)
         env = SegmentationStream(scenario, cache_dir=args.cache)
         env.reset(seed=seed)
-        row = {"seed": seed, "world_seeds": [int(s) for s in env.stream.world_seeds], "segments": segment_scores(env)}
+        row = {"seed": seed, "world_seeds": [int(s) for s in env.scenario_frames.world_seeds], "segments": segment_scores(env)}
         if not args.no_oracle:
             budget = OracleBudget(steps=args.oracle_steps, restarts=args.oracle_restarts)
             oracle = scenario_oracles(scenario, seed=seed, cache_dir=args.cache, budget=budget, progress=False)

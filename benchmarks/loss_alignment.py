@@ -176,7 +176,7 @@ def part_trajectories(learners=("frozen", "adagrad", "rmsprop", "vsgd", "sgd:lr=
         found = []
         for r in picked:
             theta = np.array([r[c] for c in THETA_COLUMNS])
-            found.append(terms([env.stream.frame(r["frame"]).problem], theta))
+            found.append(terms([env.scenario_frames.frame(r["frame"]).problem], theta))
             found[-1]["theta"] = theta
         env.close()
         pooled += found

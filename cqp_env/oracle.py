@@ -234,29 +234,29 @@ def write_oracle_file(path, scenario, seed=0, env_options=None, cache_dir=None, 
 
 def scenario_oracles(scenario, seed=0, env_options=None, cache_dir=None, budget=None, progress=True) -> dict:
     """The oracle file of one scenario and run seed (docs/oracle.md): per segment, Θ = 1, the oracle and the
-    loss oracle, on the frames the env streams for that seed (the env's own ScenarioStream)."""
+    loss oracle, on the frames the env streams for that seed (the env's own ScenarioFrames)."""
     budget = budget or OracleBudget()
     env = SegmentationStream(scenario, cache_dir=cache_dir, **(env_options or {}))
     env.reset(seed=int(seed))
-    spec, stream, options, weights = env.scenario, env.stream, env.options, env.loss_weights
+    scenario, frames, options, weights = env.scenario, env.scenario_frames, env.options, env.loss_weights
     solver = {"pairwise": options.pairwise, "iterations": options.iterations}
     first = 0
     segments = []
-    for k, segment in enumerate(spec.segments):
+    for k, segment in enumerate(scenario.segments):
         indices = range(first, first + segment.frames)
         first += segment.frames
-        with tqdm(total=segment.frames + budget.ticks(segment.frames), desc=f"{spec.name} {segment.name} s{seed}",
+        with tqdm(total=segment.frames + budget.ticks(segment.frames), desc=f"{scenario.name} {segment.name} s{seed}",
                   unit="step", disable=not progress, dynamic_ncols=True) as bar:
             problems, truth = [], []
             for index in indices:
-                frame = stream.frame(index)
+                frame = frames.frame(index)
                 truth.append(class_weights(frame.problem, frame.pixel_labels))
                 problems.append(dataclasses.replace(frame.problem, superpixels=None))  # scored from truth
                 bar.update()
             oracle = fit_oracle(problems, truth, budget=budget, seed=(int(seed), k), bar=bar, **solver)
             local = loss_oracle(problems, weights, truth, budget=budget, seed=(int(seed), k), bar=bar, **solver)
         segments.append({
-            "name": segment.name, "frames": segment.frames, "world_seed": int(stream.world_seeds[k]),
+            "name": segment.name, "frames": segment.frames, "world_seed": int(frames.world_seeds[k]),
             "frame_accuracy": {"oracle": oracle.frame_accuracy, "frozen": oracle.frozen.frame_accuracy,
                                "loss_oracle": local.frame_accuracy},
             "frozen": {"accuracy": oracle.frozen.accuracy, "macro_f1": oracle.frozen.macro_f1,
@@ -267,8 +267,8 @@ def scenario_oracles(scenario, seed=0, env_options=None, cache_dir=None, budget=
             "loss_oracle": {"accuracy": local.accuracy, "macro_f1": local.macro_f1, "theta": local.theta.tolist(),
                             "loss": local.objective},
         })
-    return {"scenario": spec.name, "seed": int(seed), "env_overrides": dict(env_options or {}),
+    return {"scenario": scenario.name, "seed": int(seed), "env_overrides": dict(env_options or {}),
             "env_options": dataclasses.asdict(options), "budget": dataclasses.asdict(budget),
             "loss": {"weights": dataclasses.asdict(weights), **solver},
-            "stand_ins": [{"segment": s, "kitti": str(k), "stand_in": str(t)} for s, k, t in stream.substitutions],
+            "stand_ins": [{"segment": s, "kitti": str(k), "stand_in": str(t)} for s, k, t in frames.substitutions],
             "segments": segments}

@@ -84,7 +84,7 @@ def test_prequential_frame_is_segmented_with_theta_learned_before_it():
     while True:
         obs, _, terminated, _, info = env.step(learner.step(obs))
         if info.get("segmented"):
-            problem = env.stream.frame(info["eval_frame"]).problem
+            problem = env.scenario_frames.frame(info["eval_frame"]).problem
             labels = solve(problem, obs["theta"], method="cqp", max_iter=15).labels
             assert info["accuracy"] == pytest.approx(frame_metrics(problem, labels)["accuracy"])
         if terminated:
@@ -110,8 +110,8 @@ def test_current_problem_accessor_and_observation_summaries():
     env = SegmentationStream(scenario())
     obs, info = env.reset(seed=0)
     problem = env.current_problem
-    assert problem is env.current_stream_frame.problem and problem.m == 120
-    assert info["frame"] == env.current_stream_frame.index
+    assert problem is env.current_scenario_frame.problem and problem.m == 120
+    assert info["frame"] == env.current_scenario_frame.index
     agree = problem.agree[problem.agree >= 0]
     np.testing.assert_array_equal(obs["reference_counts"], np.bincount(agree, minlength=7))
     assert obs["reference_share"][0] == pytest.approx(len(agree) / problem.m)
@@ -186,10 +186,10 @@ def test_run_seed_chooses_the_worlds_of_a_scenario_with_a_range():
                              {"name": "b", "problems": {"m": 60}, "frames": 3, "seed": 2}]}
     env = SegmentationStream(scenario)
     env.reset(seed=1)
-    assert list(env.stream.world_seeds) == [3010, 3011]
+    assert list(env.scenario_frames.world_seeds) == [3010, 3011]
     first = env.current_problem.unary.copy()
     env.reset(seed=2)
-    assert list(env.stream.world_seeds) == [3020, 3021]
+    assert list(env.scenario_frames.world_seeds) == [3020, 3021]
     assert not np.array_equal(env.current_problem.unary, first)
     env.reset()  # no seed: the same worlds as the last seeded reset
-    assert list(env.stream.world_seeds) == [3020, 3021]
+    assert list(env.scenario_frames.world_seeds) == [3020, 3021]

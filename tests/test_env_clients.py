@@ -2,7 +2,6 @@
 stable-baselines3's agents, each trained a few hundred steps unmodified."""
 import doctest
 import warnings
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -15,9 +14,10 @@ from gymnasium.wrappers import FlattenObservation
 import cqp_env.wrappers  # also registers the env id
 import learners
 from cqp_env.online.env import SegmentationStream
+from cqp_env.scenarios import SHIPPED_DIR
 from cqp_env.wrappers import OBSERVATION_KEYS, LearningRateControl
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = SHIPPED_DIR
 ENV_ID = "cqp_env/SegmentationStream-v0"
 
 

@@ -32,7 +32,7 @@ def test_env_runs_on_real_kitti_frames(tmp_path):
                               "frames": 3}]}
     env = SegmentationStream(scenario, cache_dir=tmp_path / "cache")
     obs, info = env.reset(seed=0)
-    assert env.stream.substitutions == []  # the real data was used
+    assert env.scenario_frames.substitutions == []  # the real data was used
     problem = env.current_problem
     assert problem.m > 500 and problem.superpixels is not None and problem.n_groups > 0
     frame = env.current_frame
@@ -83,8 +83,8 @@ def test_drives_with_label_images_are_scored_on_pixels(tmp_path):
                 "segments": [{"name": "d", "source": f"kitti:{drive}", "stand_in": "synthetic:residential", "frames": 2}]}
     env = SegmentationStream(scenario, cache_dir=tmp_path / "cache")
     _, info = env.reset(seed=0)
-    assert env.stream.substitutions == []
-    served = env.stream.frame(0)
+    assert env.scenario_frames.substitutions == []
+    served = env.scenario_frames.frame(0)
     assert served.pixel_labels is not None and served.pixel_labels.shape == served.problem.superpixels.shape
     labels = solve(served.problem, env.theta, method="cqp", max_iter=env.options.iterations).labels
     on_pixels = frame_metrics(served.problem, labels, served.pixel_labels)

@@ -22,7 +22,7 @@ def test_cached_frame_summaries_match_the_served_frame_on_every_step():
         np.testing.assert_array_equal(obs["reference_counts"], np.bincount(agree, minlength=7))
         assert obs["reference_share"][0] == len(agree) / problem.m
         assert np.isclose(obs["unary_confidence"][0], unary.max(1).mean(), rtol=1e-12, atol=0)
-        served.add(env.current_stream_frame.index)
+        served.add(env.current_scenario_frame.index)
         obs["reference_counts"][:] = -1.0  # a learner writing into its observation does not reach the cache
         obs, _, terminated, _, _ = env.step(learner.step(obs))
         if terminated:

@@ -136,16 +136,16 @@ def test_absent_kitti_drive_falls_back_to_stand_in_with_a_warning(tmp_path, monk
             opened.append(str(spec))
             self.frames = frames
 
-    monkeypatch.setattr("cqp_env.online.scenario_frames.FrameSource", Recorder)
+    monkeypatch.setattr("cqp_env.online.scenario_frames.SourceProblems", Recorder)
     path = _write(tmp_path, """\
         segments:
           - {name: drive, source: kitti:absent/2011_09_26_drive_0093_sync, stand_in: synthetic:urban-traffic, frames: 3}
         """)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        stream = stream_module.ScenarioStream(load_scenario(path), cache_dir=tmp_path / "cache")
+        stream = stream_module.ScenarioFrames(load_scenario(path), cache_dir=tmp_path / "cache")
         stream.prepare()
-        stream_module.ScenarioStream(load_scenario(path), cache_dir=tmp_path / "cache").prepare()
+        stream_module.ScenarioFrames(load_scenario(path), cache_dir=tmp_path / "cache").prepare()
     assert set(opened) == {"synthetic:urban-traffic"}
     absent = [w for w in caught if "absent" in str(w.message) and "stand-in" in str(w.message)]
     assert len(absent) == 1 and absent[0].category is stream_module.StandInWarning  # once per process
@@ -154,10 +154,10 @@ def test_absent_kitti_drive_falls_back_to_stand_in_with_a_warning(tmp_path, monk
 
 
 def test_gradual_problem_join_interpolates_knobs_from_their_defaults(tmp_path):
-    from cqp_env.online.scenario_frames import ScenarioStream
+    from cqp_env.online.scenario_frames import ScenarioFrames
 
     scenario = load_scenario(_write(tmp_path, VALID.replace("noise: 1.0}", "noise: 3.0}")))
-    stream = ScenarioStream(scenario, seed=0)
+    stream = ScenarioFrames(scenario, seed=0)
     # segment b (frames 5..9) blends over its first 2 frames at weights 1/3 and 2/3, then is itself
     for index, t in ((4, 0.0), (5, 1 / 3), (6, 2 / 3), (7, 1.0)):
         meta = stream.frame(index).problem.meta
@@ -167,7 +167,7 @@ def test_gradual_problem_join_interpolates_knobs_from_their_defaults(tmp_path):
 
 def test_gradual_frame_join_draws_the_new_source_with_rising_probability(tmp_path, monkeypatch):
     from cqp_env.crf import random_problem
-    from cqp_env.online.scenario_frames import ScenarioStream
+    from cqp_env.online.scenario_frames import ScenarioFrames
 
     problem = random_problem(20, seed=0)
 
@@ -178,7 +178,7 @@ def test_gradual_frame_join_draws_the_new_source_with_rising_probability(tmp_pat
         def load(self, position):
             return problem, None
 
-    monkeypatch.setattr("cqp_env.online.scenario_frames.FrameSource", Source)
+    monkeypatch.setattr("cqp_env.online.scenario_frames.SourceProblems", Source)
     scenario = load_scenario(_write(tmp_path, """\
         segments:
           - {name: old, source: "synthetic:residential", frames: 4, seed: 1}
@@ -186,7 +186,7 @@ def test_gradual_frame_join_draws_the_new_source_with_rising_probability(tmp_pat
         """))
     drawn_new = []
     for seed in range(300):
-        stream = ScenarioStream(scenario, seed=seed, cache_dir=tmp_path)
+        stream = ScenarioFrames(scenario, seed=seed, cache_dir=tmp_path)
         frames = [stream.frame(i) for i in range(4, 16)]
         assert all(f.segment == "new" for f in frames) and frames[0].switch
         drawn_new.append([f.origin == "new" for f in frames])
@@ -199,7 +199,7 @@ def test_gradual_frame_join_draws_the_new_source_with_rising_probability(tmp_pat
 
 
 class _Recorder:
-    """Stands in for FrameSource: records the (spec, world seed) each prepared source was opened with."""
+    """Stands in for SourceProblems: records the (spec, world seed) each prepared source was opened with."""
 
     opened = []
 
@@ -209,11 +209,11 @@ class _Recorder:
 
 
 def _opened(monkeypatch, scenario, run_seed=None):
-    from cqp_env.online.scenario_frames import ScenarioStream
+    from cqp_env.online.scenario_frames import ScenarioFrames
 
     _Recorder.opened = []
-    monkeypatch.setattr("cqp_env.online.scenario_frames.FrameSource", _Recorder)
-    stream = ScenarioStream(scenario, run_seed=run_seed)
+    monkeypatch.setattr("cqp_env.online.scenario_frames.SourceProblems", _Recorder)
+    stream = ScenarioFrames(scenario, run_seed=run_seed)
     stream.prepare()
     return _Recorder.opened, stream
 

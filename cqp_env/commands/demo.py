@@ -8,8 +8,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from cqp_env.scenarios import SHIPPED_DIR
+
 HELP = "run the drive_0093 -> drive_0071 switch on simulated stand-ins and print the report"
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
 
 def configure(parser):
@@ -33,7 +34,7 @@ def run(args) -> int:
         raise SystemExit(f"--frames must be ≥ 2, got {args.frames}")
     out = Path(args.out)
     problems = args.problems or not _perception_ready()
-    source = SCENARIOS / ("problems_drive_0093_to_0071.yaml" if problems else "drive_0093_to_0071.yaml")
+    source = SHIPPED_DIR / ("problems_drive_0093_to_0071.yaml" if problems else "drive_0093_to_0071.yaml")
     mapping = derived_mapping(source, name=f"demo_{source.stem}", seeds=[0], recovery_frames=min(args.frames, 50))
     for segment in mapping["segments"]:
         segment["frames"] = args.frames

@@ -65,7 +65,7 @@ loss_weights={...}, eval_every=...,
 max_delta=..., theta_limit=..., reward="after"|"before", cache_dir=..., record_timing=False)`; unset options come from the scenario's `env:` block.
 A learner that needs the frame itself reads `env.unwrapped.current_problem` (the FrameProblem served,
 with its superpixel map, groups and reference labels), `env.unwrapped.current_frame` (its image and scan,
-loaded on access; None for random problems) and `env.unwrapped.current_stream_frame` (segment, flags).
+loaded on access; None for random problems) and `env.unwrapped.current_scenario_frame` (segment, flags).
 """
 from __future__ import annotations
 
@@ -83,7 +83,7 @@ from cqp_env.crf import loss, loss_and_grad, solve_relaxed
 from cqp_env.crf.loss_file import resolve_loss
 from cqp_env.core.metrics import frame_metrics
 from cqp_env.scenarios import EnvOptionError, EnvOptions, load_scenario
-from cqp_env.online.scenario_frames import ScenarioStream
+from cqp_env.online.scenario_frames import ScenarioFrames
 
 BIG = float(np.finfo(np.float32).max)
 
@@ -121,10 +121,10 @@ class SegmentationStream(gym.Env):
         })
         if self.scenario.frames < 2:
             raise ValueError(f"scenario {self.scenario.name!r} has {self.scenario.frames} frame; at least 2 are needed")
-        self.stream = None
+        self.scenario_frames = None
         self.run_seed = 0
-        self.current_stream_frame = None
-        self._frame_sources = {}  # kept across resets: preparing or opening a source is done once
+        self.current_scenario_frame = None
+        self._source_problems = {}  # kept across resets: preparing or opening a source is done once
 
     @property
     def n_steps(self) -> int:
@@ -138,12 +138,12 @@ class SegmentationStream(gym.Env):
 
         Loaded on access: a simulated frame is rendered again, which takes seconds.
         """
-        return None if self.current_stream_frame is None else self.current_stream_frame.load_frame()
+        return None if self.current_scenario_frame is None else self.current_scenario_frame.load_frame()
 
     @property
     def current_problem(self):
         """The FrameProblem of the frame being served (superpixel map, groups, reference labels)."""
-        return None if self.current_stream_frame is None else self.current_stream_frame.problem
+        return None if self.current_scenario_frame is None else self.current_scenario_frame.problem
 
     def set_loss(self, loss: str = "thesis", loss_weights: dict | None = None):
         """Use the loss `loss` names (cqp_env.crf.loss_file; a path from the working folder — a scenario's is already
@@ -168,12 +168,12 @@ class SegmentationStream(gym.Env):
         if seed is not None:  # the run seed also picks the worlds of a scenario with `worlds:` a range
             self.run_seed = int(seed)
         stream_seed = int(self.np_random.integers(2**31 - 1))
-        self.stream = ScenarioStream(self.scenario, seed=stream_seed, cache_dir=self.cache_dir,
-                                     sources=self._frame_sources, run_seed=self.run_seed)
+        self.scenario_frames = ScenarioFrames(self.scenario, seed=stream_seed, cache_dir=self.cache_dir,
+                                     sources=self._source_problems, run_seed=self.run_seed)
         self.theta = initial_theta()
-        self.window = deque(maxlen=self.options.B)   # StreamFrames of the current window
+        self.window = deque(maxlen=self.options.B)   # ScenarioFrame items of the current window
         self._summaries = {}                           # stream index -> its frame-only observation entries
-        first = self.stream.frame(0)
+        first = self.scenario_frames.frame(0)
         self.window.append(first)
         info = self._segment(first)
         self.w = 0
@@ -183,7 +183,7 @@ class SegmentationStream(gym.Env):
         return obs, self._public(info)
 
     def step(self, action):
-        if self.stream is None:
+        if self.scenario_frames is None:
             raise RuntimeError("call reset() before step()")
         if self._done:
             raise RuntimeError("the episode has terminated; call reset()")
@@ -200,17 +200,17 @@ class SegmentationStream(gym.Env):
 
         start = time.perf_counter()
         if self.options.reward == "after":
-            loss_after = self._loss(self.current_stream_frame.problem)
+            loss_after = self._loss(self.current_scenario_frame.problem)
         else:
             loss_after = self._served_loss
         reward_time = time.perf_counter() - start
         self.position += 1
         info = {}
         if self.position == len(self.order):
-            frame = self.stream.frame(self.w + 1)
+            frame = self.scenario_frames.frame(self.w + 1)
             info = self._segment(frame)
             self.w += 1
-            self._done = self.w == len(self.stream) - 1
+            self._done = self.w == len(self.scenario_frames) - 1
             if not self._done:
                 self.window.append(frame)
                 self._start_window()
@@ -233,7 +233,7 @@ class SegmentationStream(gym.Env):
     def _serve(self):
         """Loss and gradient on the window's next frame; the observation the learner answers."""
         frame = self.window[self.order[self.position]]
-        self.current_stream_frame = frame
+        self.current_scenario_frame = frame
 
         start = time.perf_counter()
         loss, grad = loss_and_grad([frame.problem], self.theta, gradient=self.options.gradient,
@@ -311,7 +311,7 @@ class SegmentationStream(gym.Env):
         return info
 
     def _step_info(self, action_clipped, theta_clipped, reward_time):
-        frame = self.current_stream_frame
+        frame = self.current_scenario_frame
         return {"frame": frame.index, "segment": frame.segment, "window_frame": self.w,
                 "grad_time": self._grad_time, "reward_time": reward_time,
                 "action_clipped": action_clipped, "theta_clipped": theta_clipped}

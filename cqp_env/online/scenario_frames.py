@@ -1,5 +1,5 @@
-"""The frame stream of a scenario: stream index -> (FrameProblem, segment, switch flags), segments joined
-abruptly or gradually.
+"""The frames of a scenario, in the order the env streams them: stream index -> ScenarioFrame (FrameProblem,
+segment, switch flags), segments joined abruptly or gradually.
 
 Gradual joins over k frames: a problems segment interpolates its numeric random_problem knobs from the
 previous segment's over the k frames (weight (j+1)/(k+1) on the new knobs at blend frame j); a frame
@@ -21,12 +21,12 @@ from pathlib import Path
 import numpy as np
 
 from cqp_env.crf import random_problem
-from cqp_env.online.source_problems import FrameSource
+from cqp_env.online.source_problems import SourceProblems
 from cqp_env.scenarios import Scenario, knob_defaults
 
 
 @dataclass
-class StreamFrame:
+class ScenarioFrame:
     """One frame of the stream with where it came from and its place relative to the scenario's switches."""
 
     index: int                 # position in the stream
@@ -37,7 +37,7 @@ class StreamFrame:
     frames_since_switch: int   # frames since the latest switch started, −1 before the first
     problem: object            # FrameProblem
     pixel_labels: np.ndarray | None = None
-    source: object = None      # FrameSource of frame segments (None for random problems)
+    source: object = None      # SourceProblems of frame segments (None for random problems)
     position: int = -1         # the frame's position in that source
 
     def load_frame(self):
@@ -62,7 +62,7 @@ def warn_stand_in(segment) -> None:
                       StandInWarning, stacklevel=3)
 
 
-class ScenarioStream:
+class ScenarioFrames:
     """Random access to the frames of a scenario for one run seed; frame sources are prepared on first use.
 
     `seed` is the stream's own seed (blend draws, random problems); `run_seed` is the run seed k that
@@ -81,7 +81,7 @@ class ScenarioStream:
             if segment.kind == "kitti" and self.source_keys[k][0] == segment.stand_in:
                 warn_stand_in(segment)
                 self.substitutions.append((segment.name, str(segment.spec), str(segment.stand_in)))
-        # (spec, world seed) -> FrameSource; they do not depend on the run seed, so streams may share them
+        # (spec, world seed) -> SourceProblems; they do not depend on the run seed, so streams may share them
         self._sources = {} if sources is None else sources
         self._starts = np.cumsum([0] + [s.frames for s in scenario.segments])
         switches = scenario.switch_frames()
@@ -100,7 +100,7 @@ class ScenarioStream:
             raise IndexError(f"stream index {index} outside 0..{len(self) - 1}")
         return int(np.searchsorted(self._starts, index, side="right") - 1)
 
-    def frame(self, index: int) -> StreamFrame:
+    def frame(self, index: int) -> ScenarioFrame:
         """The stream's frame at `index`."""
         k = self.segment_of(index)
         segment = self.scenario.segments[k]
@@ -119,7 +119,7 @@ class ScenarioStream:
                 position = segment.start + j
             source = self._source(origin)
             problem, labels = source.load(position)
-        return StreamFrame(index, segment.name, self.scenario.segments[origin].name, k > 0 and j == 0,
+        return ScenarioFrame(index, segment.name, self.scenario.segments[origin].name, k > 0 and j == 0,
                            len(passed) > 0, since, problem, labels, source, position)
 
     def prepare(self):
@@ -150,13 +150,13 @@ class ScenarioStream:
         return segment.start + (j % segment.frames)
 
     def _source(self, k: int):
-        """The FrameSource of segment k; segments reading the same source in the same world share one."""
+        """The SourceProblems of segment k; segments reading the same source in the same world share one."""
         segment = self.scenario.segments[k]
         key = self.source_keys[k]
         if key not in self._sources:
             readers = [i for i, other in enumerate(self.source_keys) if other == key]
             needed = max(self._frames_needed(i) for i in readers)
-            self._sources[key] = FrameSource(key[0], frames=needed, seed=key[1], cache_dir=self.cache_dir)
+            self._sources[key] = SourceProblems(key[0], frames=needed, seed=key[1], cache_dir=self.cache_dir)
         source = self._sources[key]
         if source.frames < segment.stop:
             raise ValueError(f"segment {segment.name!r}: source {key[0]} has {source.frames} frames, "

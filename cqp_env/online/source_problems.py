@@ -15,26 +15,26 @@ from cqp_env.sources.kitti import RawDrive, read_label_image
 from cqp_env.sources.spec import SourceSpec, open_source
 
 
-class FrameSource:
+class SourceProblems:
     """The first `frames` CRF problems of one source spec, loaded from the perception cache on access."""
 
     def __init__(self, spec, frames: int, seed: int = 0, cache_dir=None, progress: bool = True):
         self.spec = spec = SourceSpec.parse(spec)
-        self.source_spec = None  # the spec of the underlying frames (None for a prepared folder)
+        self.frames_spec = None  # the spec of the underlying frames (None for a prepared folder)
         self._opened = None
         if spec.kind == "prepared":
             self._problems = load_prepared(spec.folder())
             self.paths = None
-            self.source_spec = self._problems.manifest.get("spec")
+            self.frames_spec = self._problems.manifest.get("spec")
         else:
             if cache_dir is None:
                 raise ValueError(f"source {spec}: a cache folder is needed to prepare frames")
             # frames and seed of the simulated world come from the scenario segment, other options from the spec
-            source_spec = spec.with_options(frames=int(frames), seed=int(seed)) if spec.kind == "synthetic" else spec
-            self.source_spec = str(source_spec)
-            frames = min(int(frames), len(open_source(source_spec)))  # a drive may be shorter than asked
+            frames_spec = spec.with_options(frames=int(frames), seed=int(seed)) if spec.kind == "synthetic" else spec
+            self.frames_spec = str(frames_spec)
+            frames = min(int(frames), len(open_source(frames_spec)))  # a drive may be shorter than asked
             # the parsed spec, not its text, so that a simulated profile read with the scenario is not read again
-            self.paths = prepare_source(source_spec, Path(cache_dir) / "prepared", frames=frames, progress=progress)
+            self.paths = prepare_source(frames_spec, Path(cache_dir) / "prepared", frames=frames, progress=progress)
             self._problems = None
 
     @property
@@ -61,7 +61,7 @@ class FrameSource:
 
     def _source(self):
         if self._opened is None:
-            self._opened = open_source(self.source_spec)
+            self._opened = open_source(self.frames_spec)
         return self._opened
 
     def frame(self, position: int):
@@ -69,4 +69,4 @@ class FrameSource:
 
         Simulated frames are rendered again (seconds each); real ones are read from disk.
         """
-        return None if self.source_spec is None else self._source().frame(position)
+        return None if self.frames_spec is None else self._source().frame(position)

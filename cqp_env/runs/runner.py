@@ -32,7 +32,7 @@ from cqp_env.online.env import SegmentationStream
 from cqp_env.online.run_key import run_key
 from cqp_env.scenarios import load_scenario
 from cqp_env.core.storage import write_text_atomic
-from cqp_env.online.scenario_frames import ScenarioStream, StandInWarning
+from cqp_env.online.scenario_frames import ScenarioFrames, StandInWarning
 from cqp_env.core.workers import ignore_interrupts
 
 FRAME_COLUMNS = ("frame", "segment", "switch", "after_switch", "frames_since_switch", "loss", "segment_time",
@@ -86,24 +86,24 @@ def run_one(scenario, learner: str, seed: int, out_dir, env_options=None, cache_
     A finished run whose key matches (`run_key`: nothing that changes its result has changed) is not redone:
     its summary is read back. A stale or unreadable result is set aside (see `finished_summary`) and redone.
     """
-    spec = load_scenario(scenario)
-    task = RunTask(spec, learner, int(seed), str(out_dir), tuple(sorted((env_options or {}).items())), spec.name)
-    env, agent, key = _run_setup(spec, task, cache_dir)
+    scenario = load_scenario(scenario)
+    task = RunTask(scenario, learner, int(seed), str(out_dir), tuple(sorted((env_options or {}).items())), scenario.name)
+    env, agent, key = _run_setup(scenario, task, cache_dir)
     finished = finished_summary(task, key["digest"])
     if finished is not None:
         return finished
     started = time.perf_counter()
-    rows, steps = run_episode(env, agent, seed, progress, position, f"{spec.name} {learner} s{seed}")
+    rows, steps = run_episode(env, agent, seed, progress, position, f"{scenario.name} {learner} s{seed}")
     elapsed = time.perf_counter() - started
-    summary = summarise(rows, spec.switch_frames(), spec.recovery_frames)
+    summary = summarise(rows, scenario.switch_frames(), scenario.recovery_frames)
     summary.update({
-        "scenario": spec.name, "scenario_path": str(spec.path) if spec.path else None, "learner": learner,
+        "scenario": scenario.name, "scenario_path": str(scenario.path) if scenario.path else None, "learner": learner,
         "seed": int(seed), "env_overrides": dict(task.env_options), "frames": len(rows), "steps": steps, "seconds": elapsed,
         "steps_per_second": steps / elapsed if elapsed else float("nan"),
-        "env_options": _jsonable(vars(env.options)), "switch_frames": spec.switch_frames(),
-        "recovery_frames": spec.recovery_frames,
-        "stand_ins": [{"segment": s, "kitti": k, "stand_in": t} for s, k, t in env.stream.substitutions],
-        "world_seeds": [int(seed) for seed in env.stream.world_seeds],
+        "env_options": _jsonable(vars(env.options)), "switch_frames": scenario.switch_frames(),
+        "recovery_frames": scenario.recovery_frames,
+        "stand_ins": [{"segment": s, "kitti": k, "stand_in": t} for s, k, t in env.scenario_frames.substitutions],
+        "world_seeds": [int(seed) for seed in env.scenario_frames.world_seeds],
         "final_theta": env.theta.tolist(),
         "loss": env.loss.record(),  # which loss ran: name, file, digest and weights (cqp_env.crf.loss_file)
         "key": key["digest"], "key_fields": key["fields"],
@@ -166,8 +166,8 @@ def is_finished(task: RunTask) -> bool:
     computed when there is a result to compare it with."""
     if not task.summary_path.exists():
         return False
-    spec = load_scenario(task.scenario)
-    _, _, key = _run_setup(spec, task)
+    scenario = load_scenario(task.scenario)
+    _, _, key = _run_setup(scenario, task)
     return finished_summary(task, key["digest"]) is not None
 
 
@@ -274,7 +274,7 @@ def sweep_tasks(scenarios, learner_specs, seeds, out_dir, env_options=None) -> l
 def prepare_scenarios(scenarios, out_dir, cache_dir=None):
     """Prepare the frame sources of every scenario once, before workers start (they then only read the cache)."""
     for path in scenarios:
-        ScenarioStream(load_scenario(path), cache_dir=cache_dir or Path(out_dir) / ".cache").prepare()
+        ScenarioFrames(load_scenario(path), cache_dir=cache_dir or Path(out_dir) / ".cache").prepare()
 
 
 def _run_task(task: RunTask) -> str:

@@ -75,7 +75,7 @@ def reproduce(out, config: Chapter3Config = FULL, cache_dir=None, progress: bool
     """Compute and write everything of Chapter 3 under `out` (`workers` processes); return the tables as Markdown."""
     from tqdm.auto import tqdm  # noqa: PLC0415
 
-    from cqp_env.online.source_problems import FrameSource  # noqa: PLC0415
+    from cqp_env.online.source_problems import SourceProblems  # noqa: PLC0415
     from cqp_env.reproduce.chapter3 import figures, tables  # noqa: PLC0415
     from cqp_env.reproduce.chapter3.summary import class_rows, macro_row, metric_row, world_scores  # noqa: PLC0415
 
@@ -86,7 +86,7 @@ def reproduce(out, config: Chapter3Config = FULL, cache_dir=None, progress: bool
     training = [World(d, "training", k) for d in config.training_drives for k in config.training_seeds]
     evaluation = [World(d, "evaluation", k) for d in config.drives for k in config.run_seeds]
     for world in training + evaluation:  # prepared here, so that the workers below only read the cache
-        FrameSource(world.spec, config.length, seed=world.seed, cache_dir=cache_dir, progress=progress)
+        SourceProblems(world.spec, config.length, seed=world.seed, cache_dir=cache_dir, progress=progress)
     bar = tqdm(desc="chapter 3", unit="world×weight", disable=not progress)
 
     def run(units):
@@ -197,13 +197,13 @@ def energy_domination(config, unit, searched, weight, unit_scores, searched_scor
 
 def trace_figures(out: Path, world: World, config: Chapter3Config, cache_dir):
     """Figures 3.9 and 3.10 for the first scored frame of the first evaluation world, at unit Θ."""
-    from cqp_env.online.source_problems import FrameSource  # noqa: PLC0415
+    from cqp_env.online.source_problems import SourceProblems  # noqa: PLC0415
     from cqp_env.reproduce.chapter3 import figures  # noqa: PLC0415
     from cqp_env.reproduce.chapter3.worlds import world_frames  # noqa: PLC0415
 
     position, problem, _ = world_frames(world, config.length, config.every, cache_dir).frames[0]
     trace = figures.cqp_trace(problem, theta_for(1.0), PAIRWISE, config.trace_iterations)
-    frame = FrameSource(world.spec, config.length, seed=world.seed, cache_dir=cache_dir, progress=False).frame(position)
+    frame = SourceProblems(world.spec, config.length, seed=world.seed, cache_dir=cache_dir, progress=False).frame(position)
     about = f"synthetic:drive-{world.drive}, world {world.seed}, frame {position}, unit Θ, pLDA unaries"
     figures.figure_3_9(problem, trace, None if frame is None else frame.image, out / "figure_3_9.png",
                        f"CQP's labelling over iterations ({about})")

@@ -58,11 +58,11 @@ def plda_problem(problem):
 
 def world_frames(world: World, length: int, every: int, cache_dir, progress: bool = False) -> WorldFrames:
     """Frames 0, every, 2·every, … of the first `length` of the world, prepared (or read) through the cache."""
-    from cqp_env.online.source_problems import FrameSource  # noqa: PLC0415
+    from cqp_env.online.source_problems import SourceProblems  # noqa: PLC0415
 
     if every < 1 or length < 1:
         raise ValueError(f"world frames: length and every must be ≥ 1, got {length} and {every}")
-    source = FrameSource(world.spec, length, seed=world.seed, cache_dir=cache_dir, progress=progress)
+    source = SourceProblems(world.spec, length, seed=world.seed, cache_dir=cache_dir, progress=progress)
     frames = []
     for position in range(0, source.frames, every):
         problem, pixels = source.load(position)

@@ -22,10 +22,9 @@ from cqp_env.reproduce.chapter4 import items
 from cqp_env.reproduce.chapter4.runs import Runs, cut_scenario, env_options, read_oracles, read_runs
 from cqp_env.reproduce.chapter3 import json_safe, write_item  # a table's JSON (NaN as null) and Markdown, atomically
 from cqp_env.reproduce.chapter4.thesis import FIGURES
-from cqp_env.scenarios import WORLD_RANGES, load_scenario
+from cqp_env.scenarios import SHIPPED_DIR, WORLD_RANGES, load_scenario
 from cqp_env.core.storage import write_text_atomic
 
-SCENARIO_DIR = Path(__file__).resolve().parents[3] / "scenarios"
 DRIVES = ("drive_0071", "drive_0095", "drive_0038", "drive_0093")
 LEARNERS = {"fixed": "frozen", "online": "adagrad-reset", "partial": "partial:inner=adagrad-reset"}
 FULL_RECOVERY = 50  # Figure 4.9: the first 50 frames after the switch
@@ -124,7 +123,7 @@ def role_learners(loss: str, specs: dict | None = None) -> dict:
 
 def _path(name) -> str:
     path = Path(name)
-    return str(path if path.is_absolute() else SCENARIO_DIR / path)
+    return str(path if path.is_absolute() else SHIPPED_DIR / path)
 
 
 @dataclass

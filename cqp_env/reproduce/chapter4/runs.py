@@ -76,11 +76,11 @@ def oracle_file(out, scenario: str, seed: int) -> Path:
 
 def prepare_worlds(scenarios, seeds, out):
     """Prepare the frames of every cut scenario's worlds of every run seed once, before workers start."""
-    from cqp_env.online.scenario_frames import ScenarioStream  # noqa: PLC0415
+    from cqp_env.online.scenario_frames import ScenarioFrames  # noqa: PLC0415
 
     for path in scenarios:
         for seed in seeds:
-            ScenarioStream(load_scenario(path), cache_dir=Path(out) / ".cache", run_seed=int(seed)).prepare()
+            ScenarioFrames(load_scenario(path), cache_dir=Path(out) / ".cache", run_seed=int(seed)).prepare()
 
 
 ORACLE_LOSS = "thesis"  # the oracle is fitted from ground truth: its Θ and accuracy do not depend on the loss

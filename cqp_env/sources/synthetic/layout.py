@@ -15,7 +15,7 @@ from .actors import BODY_TYPES, CAR_COLOURS, CAR_COLOUR_WEIGHTS, vehicle_mesh
 from .meshes import Mesh, MeshBuilder, box, pose, quad
 from .profile import Profile
 from .scenery import building_mesh, fence_mesh, furniture_mesh, hedge_mesh, lamp_mesh, sign_mesh, tree_mesh
-from .rng import stream
+from .rng import generator
 
 CHUNK_LENGTH = 36.0          # multiple of the 9 m lane-marking period
 DISTRICT_CHUNKS = 8
@@ -49,7 +49,7 @@ class CrossSection:
 
 def cross_section(profile: Profile, seed: int) -> CrossSection:
     """Draw the drive's street cross-section from the profile."""
-    rng = stream(seed, "drive")
+    rng = generator(seed, "drive")
     s = profile.street
     return CrossSection(
         lanes=s.lanes_per_direction, lane_width=max(2.5, s.lane_width.draw(rng)), markings=s.lane_markings,
@@ -85,7 +85,7 @@ class District:
 
 def district(profile: Profile, seed: int, index: int) -> District:
     """Draw the layout knobs of district `index`."""
-    rng = stream(seed, "district", index)
+    rng = generator(seed, "district", index)
     b, v, c = profile.buildings, profile.vegetation, profile.clutter
 
     def sub(r):  # a sub-range of a knob's range for this district
@@ -148,7 +148,7 @@ class ChunkBuilder:
 
     def side_street(self, k: int):
         """(x0, x1) of the side street crossing chunk k, or None."""
-        rng = stream(self.seed, "chunk", k, 99)
+        rng = generator(self.seed, "chunk", k, 99)
         if rng.random() >= self.district(k // DISTRICT_CHUNKS).side_street:
             return None
         width = 2 * self.section.lane_width + 2 * rng.uniform(1.5, 3.0)
@@ -157,7 +157,7 @@ class ChunkBuilder:
 
     def _chunk(self, k: int) -> Mesh:
         """Scenery of chunk k in world coordinates relative to x = k·CHUNK_LENGTH."""
-        rng = stream(self.seed, "chunk", k)
+        rng = generator(self.seed, "chunk", k)
         d = self.district(k // DISTRICT_CHUNKS)
         sec = self.section
         x0, x1 = 0.0, CHUNK_LENGTH

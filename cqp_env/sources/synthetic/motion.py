@@ -16,7 +16,7 @@ from .layout import LEFT, RIGHT, CrossSection, body_type_weights
 from .meshes import poses as make_poses
 from .profile import Profile
 from .sensors import VELODYNE_HEIGHT
-from .rng import stream
+from .rng import generator
 
 FRAME_RATE = 10.0
 BLOCK = 60.0              # conveyor block length (m)
@@ -53,7 +53,7 @@ class EgoMotion:
 
 
 def ego_motion(profile: Profile, seed: int, section: CrossSection) -> EgoMotion:
-    rng = stream(seed, "drive", 1)
+    rng = generator(seed, "drive", 1)
     speed = profile.drive.speed.draw(rng)
     return EgoMotion(speed=speed, lane_y=section.ego_lane_y(), surge=0.08 * speed * 23.0 / (2 * np.pi),
                      weave=profile.drive.lateral_wobble.draw(rng),
@@ -88,7 +88,7 @@ class Actor:
 
 def conveyors(profile: Profile, seed: int, section: CrossSection, ego: EgoMotion):
     """All conveyors of a drive: traffic lanes both ways, cyclists at both road edges, sidewalk strips."""
-    rng = stream(seed, "traffic")
+    rng = generator(seed, "traffic")
     t, p = profile.traffic, profile.people
     moving = t.moving_per_100m.draw(rng)
     out = []
@@ -110,7 +110,7 @@ def conveyors(profile: Profile, seed: int, section: CrossSection, ego: EgoMotion
     for side in (RIGHT, LEFT):
         out.append(Conveyor("cyclist", side * (n * w - 0.45), -side * rng.uniform(4.0, 6.5), cyclists, lane))
         lane += 1
-    rng = stream(seed, "people")
+    rng = generator(seed, "people")
     walkers = p.pedestrians_per_100m.draw(rng)
     standing = p.standing.draw(rng)
     # people walk on the sidewalk between its kerb zone (lamps, signs, furniture) and the street trees,
@@ -172,7 +172,7 @@ class RoadUsers:
     def _draw_users(self, lane: int, block: int):
         """The users of one block of one conveyor (cached per drive)."""
         c = self.conveyors[lane]
-        rng = stream(self.seed, "traffic" if c.kind == "vehicle" else "people", c.lane_id, block)
+        rng = generator(self.seed, "traffic" if c.kind == "vehicle" else "people", c.lane_id, block)
         names, weights = self._body_types
         users = _block_users(rng, c, block, names, weights, self.profile.people.group_probability.draw(rng),
                              self.profile)

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .profile import Profile
-from .rng import stream
+from .rng import generator
 
 WAVELENGTHS = (1100.0, 530.0, 310.0)   # metres; phases and shares are drawn per drive
 
@@ -68,7 +68,7 @@ class Route:
 
 def route(profile: Profile, seed: int) -> Route:
     """Draw the drive's centre line; curvature |Y''| ≤ the profile's bend."""
-    rng = stream(seed, "drive", 2)
+    rng = generator(seed, "drive", 2)
     bend = profile.street.bend.draw(rng)
     wavelength = np.array(WAVELENGTHS) * rng.uniform(0.8, 1.25, len(WAVELENGTHS))
     share = rng.dirichlet(np.ones(len(WAVELENGTHS)))

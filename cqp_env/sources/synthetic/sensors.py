@@ -8,7 +8,7 @@ import numpy as np
 
 from ..frame import Calibration
 from .profile import Profile
-from .rng import stream
+from .rng import generator
 
 IMAGE_WIDTH, IMAGE_HEIGHT = 1242, 375
 VELODYNE_HEIGHT = 1.73        # metres above the road
@@ -113,12 +113,12 @@ class LaserModel:
 
 def laser_model(profile: Profile, seed: int) -> LaserModel:
     """Draw the drive's scanner effects from the profile; which rings are dead is drawn once per drive."""
-    rng = stream(seed, "light", 2)
+    rng = generator(seed, "light", 2)
     lp = profile.lidar
     gains = np.clip(np.random.default_rng(64).normal(1.0, 0.12, N_BEAMS), 0.7, 1.3).astype(np.float32)
     range_noise, dropout = lp.range_noise.draw(rng), min(1.0, lp.dropout.draw(rng))
     weak_return = lp.weak_return.draw(rng)
     max_range, dead = lp.max_range.draw(rng), int(round(min(1.0, lp.ring_dropout.draw(rng)) * N_BEAMS))
     live = np.ones(N_BEAMS, bool)
-    live[stream(seed, "light", 3).permutation(N_BEAMS)[:dead]] = False
+    live[generator(seed, "light", 3).permutation(N_BEAMS)[:dead]] = False
     return LaserModel(range_noise, dropout, weak_return, gains, max_range, live)

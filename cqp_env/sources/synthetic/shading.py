@@ -11,7 +11,7 @@ import numpy as np
 from .meshes import dot3, rotate
 from .profile import Profile
 from .sensors import camera_rays
-from .rng import stream
+from .rng import generator
 from .textures import noise
 
 
@@ -47,7 +47,7 @@ class CameraModel:
 
 def lighting(profile: Profile, seed: int) -> Light:
     """Draw the drive's sun, sky, white balance, exposure, haze and road wetness."""
-    rng = stream(seed, "light")
+    rng = generator(seed, "light")
     lp = profile.lighting
     elevation = np.radians(lp.sun_elevation_deg.draw(rng))
     azimuth = np.radians(lp.sun_azimuth_deg.draw(rng))
@@ -67,7 +67,7 @@ def lighting(profile: Profile, seed: int) -> Light:
 
 
 def camera_model(profile: Profile, seed: int) -> CameraModel:
-    rng = stream(seed, "light", 1)
+    rng = generator(seed, "light", 1)
     c = profile.camera
     return CameraModel(c.blur_sigma.draw(rng), c.noise.draw(rng), c.motion_blur, c.exposure_time.draw(rng))
 

@@ -24,7 +24,7 @@ from .route import route
 from .sensors import (IMAGE_HEIGHT, IMAGE_WIDTH, camera_rays, kitti_calibration, laser_model, lidar_rays,
                       sweep_times)
 from .shading import camera_model, develop, haze, lighting, motion_blur, radiance, sky
-from .rng import stream
+from .rng import generator
 from .textures import surface
 
 CHUNKS_BEHIND, CHUNKS_AHEAD = 4, 10
@@ -261,7 +261,7 @@ class SyntheticDrive:
             linear = motion_blur(linear, hits.t.reshape(IMAGE_HEIGHT, IMAGE_WIDTH), pose,
                                  self.route.bend_pose(self.ego.pose(index / FRAME_RATE - self.camera.exposure_time)),
                                  self.calibration)
-        image = develop(linear, self.light, self.camera, stream(self.seed, "noise", index))
+        image = develop(linear, self.light, self.camera, generator(self.seed, "noise", index))
         return image, labels
 
     def _visibility(self, scene, position, normal):
@@ -301,7 +301,7 @@ class SyntheticDrive:
     # -- laser --------------------------------------------------------------------------------------
     def _scan(self, hits: _Hits, velo_dirs, ring, world_dirs, index):
         """Laser returns (N×4: x, y, z, reflectance in the Velodyne frame) and their classes, ring-major."""
-        rng = stream(self.seed, "noise", index, 1)
+        rng = generator(self.seed, "noise", index, 1)
         laser = self.laser
         sel = np.flatnonzero(laser.in_range(hits.t, ring))
         surf = surface(hits.material[sel], hits.uv[sel], hits.colour[sel], hits.param[sel], with_albedo=False,
