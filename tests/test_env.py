@@ -193,3 +193,12 @@ def test_run_seed_chooses_the_worlds_of_a_scenario_with_a_range():
     assert not np.array_equal(env.current_problem.unary, first)
     env.reset()  # no seed: the same worlds as the last seeded reset
     assert list(env.scenario_frames.world_seeds) == [3020, 3021]
+
+
+def test_every_env_attribute_is_declared_in_init():
+    env = SegmentationStream(scenario())
+    declared = set(vars(env))
+    env.reset(seed=0)
+    while not env.step(np.zeros(21))[2]:
+        pass
+    assert {name for name in set(vars(env)) - declared if not name.startswith("_np_random")} == set()  # gymnasium's own

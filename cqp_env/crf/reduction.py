@@ -42,11 +42,6 @@ class Reduction:
         """Number of reduced nodes."""
         return len(self.unary)
 
-    @property
-    def rows_per_node(self) -> int:
-        """Rows of `coupling` per reduced node: 1 (S) or 2 (S_r, D_r)."""
-        return 1 if self.ratio is not None else 2
-
     def couple(self, x):
         """One sparse product: Sx, or [Sx | Dx] side by side; times pair_matrix(Θ) it is SxA + DxB."""
         product = self.coupling @ x

@@ -121,10 +121,18 @@ class SegmentationStream(gym.Env):
         })
         if self.scenario.frames < 2:
             raise ValueError(f"scenario {self.scenario.name!r} has {self.scenario.frames} frame; at least 2 are needed")
-        self.scenario_frames = None
+        self.scenario_frames = None  # the ScenarioFrames of the episode (made by reset)
         self.run_seed = 0
         self.current_scenario_frame = None
         self._source_problems = {}  # kept across resets: preparing or opening a source is done once
+        # the episode's state, set by reset() and step()
+        self.theta = initial_theta()
+        self.window = deque(maxlen=o.B)  # ScenarioFrame items of the current window
+        self.w = 0                       # the window's new frame
+        self.order, self.position = [], 0  # the window's shuffled serving order, the step's place in it
+        self._done = False
+        self._summaries = {}             # stream index -> its frame-only observation entries
+        self._grad_time, self._served_loss, self._last_obs_frame = 0.0, float("nan"), None
 
     @property
     def n_steps(self) -> int:
@@ -171,8 +179,8 @@ class SegmentationStream(gym.Env):
         self.scenario_frames = ScenarioFrames(self.scenario, seed=stream_seed, cache_dir=self.cache_dir,
                                      sources=self._source_problems, run_seed=self.run_seed)
         self.theta = initial_theta()
-        self.window = deque(maxlen=self.options.B)   # ScenarioFrame items of the current window
-        self._summaries = {}                           # stream index -> its frame-only observation entries
+        self.window = deque(maxlen=self.options.B)
+        self._summaries = {}
         first = self.scenario_frames.frame(0)
         self.window.append(first)
         info = self._segment(first)

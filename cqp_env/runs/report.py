@@ -111,23 +111,6 @@ def summary_table(learners: dict, metrics) -> str:
     return "\n".join(lines)
 
 
-def comparison_table(results_dir, baseline: str, adaptive: str,
-                     metrics=("macro_precision", "macro_recall", "macro_accuracy", "macro_f1")) -> str:
-    """Table 4.2 layout: one row per scenario, each metric as 'baseline / adaptive' (means over seeds)."""
-    lines = ["| scenario | " + " | ".join(f"{m} ({baseline} / {adaptive})" for m in metrics) + " |",
-             "|" + "---|" * (len(metrics) + 1)]
-    for scenario, learners in sorted(collect(results_dir).items()):
-        cells = []
-        for metric in metrics:
-            pair = []
-            for learner in (baseline, adaptive):
-                values = [run[0].get(metric, np.nan) for run in learners.get(learner, [])]
-                pair.append(f"{np.nanmean(values):.4f}" if np.any(np.isfinite(values)) else "n/a")
-            cells.append(" / ".join(pair))
-        lines.append(f"| {scenario} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
-
-
 def headroom_table(oracles: dict) -> str:
     """Markdown table: per segment, the accuracy of Θ = 1, the oracle and the loss oracle, and the headroom
     oracle − frozen (mean ± 95 % t interval over the oracle files' seeds)."""

@@ -1,8 +1,6 @@
 """Chapter 3's tables as JSON-ready dicts and Markdown, the thesis's numbers beside ours."""
 from __future__ import annotations
 
-import numpy as np
-
 from cqp_env.core.metrics import student_interval
 from cqp_env.reproduce.chapter3.inference import TABLE_METHODS
 from cqp_env.reproduce.cells import MACRO, TABLE_CLASSES, cell
@@ -143,7 +141,3 @@ def energy_markdown(energy: dict) -> str:
                      f"{share(row['objective']['map_objective_gain'], '+.1%')} |")
     return "\n".join(lines)
 
-
-def finite_or_none(value):
-    """JSON-safe float: NaN and inf become None."""
-    return float(value) if value is not None and np.isfinite(value) else None
