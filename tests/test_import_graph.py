@@ -6,6 +6,7 @@ core → sources → perception → crf → scenarios → online → oracle, wra
 Run this file (`python tests/test_import_graph.py`) to print the modules layer by layer.
 """
 import ast
+import subprocess
 import sys
 from pathlib import Path
 
@@ -135,6 +136,69 @@ def test_the_checks_see_a_planted_back_edge_and_cycle():
     assert layer("cqp_env.crf.solve") > layer("cqp_env.perception.pipeline") > layer("cqp_env.core.problem")
     edges = graph()
     assert "cqp_env.crf.cqp" in edges["cqp_env.crf.solve"] and "cqp_env.core.problem" in edges["cqp_env.perception.pipeline"]
+
+
+# Imports sit at the top of a module (docs/layering.md). One stays inside a function only so that a heavy library
+# does not load at `import cqp_env` or `cqp-env --help`: the library itself, or a module of ours that imports
+# one at its top (each checked below to really load it).
+HEAVY = ("torch", "torchvision", "matplotlib", "optuna", "ray", "open3d", "sklearn", "scipy.stats")
+HEAVY_MODULES = {"cqp_env.perception.fcn": "torch", "cqp_env.perception.training": "torch",
+                 "cqp_env.sources.synthetic": "open3d", "cqp_env.sources.synthetic.writer": "open3d",
+                 "cqp_env.sources.synthetic.overlays": "open3d"}
+
+
+def inner_imports(path: Path, name: str, known) -> list:
+    """(line, first-party modules or libraries) of every import inside a function of a file."""
+    found = []
+    for function in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(function, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            for node in ast.walk(function):
+                if isinstance(node, (ast.Import, ast.ImportFrom)):
+                    wrapper = ast.Module(body=[node], type_ignores=[])
+                    targets = imported_from(wrapper, path, name, known)
+                    found.append((node.lineno, targets))
+    return found
+
+
+def imported_from(tree, path: Path, name: str, known) -> set:
+    """The modules one import statement names (first-party ones resolved as `imported` does)."""
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    targets = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            targets.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.split(".")[:len(package.split(".")) - node.level + 1]
+                base = ".".join(anchor + ([base] if base else []))
+            targets.update(f"{base}.{alias.name}" if f"{base}.{alias.name}" in known else base for alias in node.names)
+    return targets
+
+
+def heavy(target: str) -> bool:
+    return target in HEAVY_MODULES or any(target == lib or target.startswith(lib + ".") for lib in HEAVY)
+
+
+def test_imports_inside_functions_only_defer_heavy_libraries():
+    known = modules("cqp_env") | modules("learners")
+    found = [f"{path.relative_to(REPO)}:{line} imports {', '.join(sorted(targets))} inside a function"
+             for package in ("cqp_env", "learners") for name, path in modules(package).items()
+             for line, targets in inner_imports(path, name, known) if not any(heavy(t) for t in targets)]
+    assert found == [], "move these imports to the top of their modules (or add a heavy library to HEAVY)"
+
+
+def test_the_modules_deferred_as_heavy_do_load_a_heavy_library():
+    for module, library in HEAVY_MODULES.items():
+        code = f"import sys, {module}; sys.exit(0 if {library!r} in sys.modules else 1)"
+        assert subprocess.run([sys.executable, "-c", code], cwd=REPO).returncode == 0, f"{module} does not load {library}"
+
+
+def test_the_inner_import_check_sees_a_planted_one(tmp_path):
+    planted = tmp_path / "planted.py"
+    planted.write_text("def f():\n    import json\n    import torch\n    from cqp_env.crf import solve\n")
+    found = inner_imports(planted, "planted", modules("cqp_env"))
+    assert [(line, heavy(next(iter(t)))) for line, t in found] == [(2, False), (3, True), (4, False)]
 
 
 def summary() -> str:

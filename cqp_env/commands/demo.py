@@ -6,9 +6,18 @@ The solver comparison of §3.4 that this command used to run is `cqp-env compare
 """
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
-from cqp_env.scenarios import SHIPPED_DIR
+import yaml
+
+from cqp_env.commands.oracle import oracle_path
+from cqp_env.oracle import OracleBudget, write_oracle_file
+from cqp_env.perception.pipeline import PerceptionModels
+from cqp_env.reproduce.chapter4.leaderboard import headroom, winner_sentence
+from cqp_env.runs.report import write_report
+from cqp_env.runs.runner import prepare_scenarios, sweep, sweep_tasks, write_text_atomic
+from cqp_env.scenarios import SHIPPED_DIR, derived_mapping, load_scenario
 
 HELP = "run the drive_0093 -> drive_0071 switch on simulated stand-ins and print the report"
 
@@ -24,12 +33,6 @@ def configure(parser):
 
 
 def run(args) -> int:
-    import yaml  # noqa: PLC0415
-
-    from cqp_env.runs.report import write_report  # noqa: PLC0415
-    from cqp_env.runs.runner import prepare_scenarios, sweep, sweep_tasks, write_text_atomic  # noqa: PLC0415
-    from cqp_env.scenarios import derived_mapping  # noqa: PLC0415
-
     if args.frames < 2:
         raise SystemExit(f"--frames must be ≥ 2, got {args.frames}")
     out = Path(args.out)
@@ -59,12 +62,6 @@ DEMO_ORACLE = {"steps": 100, "restarts": 1}  # a third of the default budget: ab
 
 def _oracle(scenario, out) -> dict:
     """The demo's oracle file (run seed 0), fitted with DEMO_ORACLE's budget unless it exists."""
-    import json  # noqa: PLC0415
-
-    from cqp_env.commands.oracle import oracle_path  # noqa: PLC0415
-    from cqp_env.oracle import OracleBudget, write_oracle_file  # noqa: PLC0415
-    from cqp_env.scenarios import load_scenario  # noqa: PLC0415
-
     spec = load_scenario(scenario)
     path = oracle_path(out, spec.name, 0)
     if not path.exists():
@@ -74,10 +71,6 @@ def _oracle(scenario, out) -> dict:
 
 def closing_sentence(tasks, oracle) -> str:
     """One sentence on the demo's table: the learner with the best recovery, its margin, the oracle's headroom."""
-    import json  # noqa: PLC0415
-
-    from cqp_env.reproduce.chapter4.leaderboard import headroom, winner_sentence  # noqa: PLC0415
-
     recovery = {}
     for task in tasks:
         recovery.setdefault(task.learner, []).append(json.loads(task.summary_path.read_text())["recovery"])
@@ -87,8 +80,6 @@ def closing_sentence(tasks, oracle) -> str:
 
 def _perception_ready() -> bool:
     """Whether the perception models are installed; without them the demo runs the problem-level switch."""
-    from cqp_env.perception.pipeline import PerceptionModels  # noqa: PLC0415
-
     try:
         PerceptionModels.load()
     except FileNotFoundError as error:

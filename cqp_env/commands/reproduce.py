@@ -6,6 +6,8 @@ import dataclasses
 from pathlib import Path
 
 from cqp_env.commands import add_kitti_option
+from cqp_env.crf.loss_file import resolve_loss
+from cqp_env.reproduce import chapter3, chapter4, index
 
 HELP = ("regenerate the thesis's tables and figures: Chapter 3 (Tables 3.2/3.3, Figures 3.9/3.10/3.12 on "
         "held-out drive stand-ins) and Chapter 4 (Tables 4.2/4.3, Figures 4.2/4.6/4.8/4.9/4.10 on evaluation worlds, "
@@ -38,8 +40,6 @@ def configure(parser):
 
 
 def run(args) -> int:
-    from cqp_env.reproduce import chapter3, chapter4, index  # noqa: PLC0415
-
     out = Path(args.out)
     chapters = args.chapter or ["3", "4"]
     config4 = _chapter4_config(args, chapter4) if "4" in chapters else None  # checked before any work starts
@@ -58,8 +58,6 @@ def run(args) -> int:
 def _chapter4_config(args, chapter4):
     """Chapter 4's configuration from --quick, --seeds, --losses, --frames and --oracle-budget; a bad one is a
     ValueError."""
-    from cqp_env.crf.loss_file import resolve_loss  # noqa: PLC0415
-
     config = chapter4.QUICK if args.quick else chapter4.FULL
     if args.seeds:
         config = config.with_run_seeds(args.seeds)

@@ -2,7 +2,12 @@
 with the same budget under each loss (cqp_env.runs.tune_learners), gathered in DIR/learners.yaml."""
 from __future__ import annotations
 
+import shlex
+
+import sys
+
 from cqp_env.commands.tune_loss import add_search_options, seed_range
+from cqp_env.runs.tune_learners import tune_learners
 
 HELP = ("tune every learner's own rate with the same budget under each loss on training worlds (one resumable "
         "search each) and gather the chosen specs in DIR/learners.yaml")
@@ -20,11 +25,6 @@ def configure(parser):
 
 
 def run(args) -> int:
-    import shlex  # noqa: PLC0415
-    import sys  # noqa: PLC0415
-
-    from cqp_env.runs.tune_learners import tune_learners  # noqa: PLC0415
-
     command = ("cqp-env tune-learners " + " ".join(shlex.quote(a) for a in sys.argv[2:])
                if sys.argv[1:2] == ["tune-learners"] else "")
     data = tune_learners(args.scenario, args.out, args.loss, args.learner, args.trials, args.workers,

@@ -2,7 +2,12 @@
 with `--learner NAME --loss LOSS`, the same budget for one learner's own rate under a fixed loss."""
 from __future__ import annotations
 
+import shlex
+
+import sys
+
 from cqp_env.commands import add_kitti_option
+from cqp_env.runs.tune_loss import LearnerSearch, tune
 
 HELP = ("search the loss weights and adagrad-reset's lr, delta, v on training worlds (Optuna TPE, resumable), "
         "score the choice on held-out training worlds and write the loss file")
@@ -44,11 +49,6 @@ def add_search_options(parser, choose: str, score: str):
 
 
 def run(args) -> int:
-    import shlex  # noqa: PLC0415
-    import sys  # noqa: PLC0415
-
-    from cqp_env.runs.tune_loss import LearnerSearch, tune  # noqa: PLC0415
-
     if (args.learner is None) != (args.loss is None):
         raise ValueError("--learner and --loss go together (a learner's own rate under a fixed loss)")
     search = LearnerSearch(args.learner, args.loss) if args.learner else None

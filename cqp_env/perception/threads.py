@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from contextlib import contextmanager
 
+from threadpoolctl import ThreadpoolController
+
 _BLAS = {}
 
 
@@ -16,7 +18,6 @@ _BLAS = {}
 def blas_threads(count: int = 1):
     """numpy's BLAS (OpenBLAS/MKL, via threadpoolctl) limited to `count` threads inside the block."""
     if "controller" not in _BLAS:  # found once: listing the loaded libraries takes a few ms
-        from threadpoolctl import ThreadpoolController
 
         _BLAS["controller"] = ThreadpoolController()
     with _BLAS["controller"].limit(limits=count, user_api="blas"):

@@ -13,12 +13,11 @@ from cqp_env.runs.learner_specs import read_learner_specs
 from cqp_env.crf.loss_file import resolve_loss
 from cqp_env.core.storage import write_text_atomic
 from cqp_env.runs.tune_loss import RATE_KEYS, LearnerSearch, training_scenarios, tune
+import learners
 
 
 def tunable() -> tuple:
     """Every learner with a rate to tune (all but `frozen`, which has no hyperparameter)."""
-    import learners  # noqa: PLC0415
-
     return tuple(n for n in learners.available() if RATE_KEYS.get(n, "lr") in learners.make(n).hyper)
 
 

@@ -39,12 +39,16 @@ from pathlib import Path
 import numpy as np
 import yaml
 from tqdm import tqdm
+from threadpoolctl import threadpool_limits
 
 from cqp_env.core.classes import CLASS_NAMES, N_CLASSES
 from cqp_env.crf.loss import REG_SHARES, LossWeights
 from cqp_env.crf.loss_file import BUILT_IN, resolve_loss, weights_mapping, write_loss_file
 from cqp_env.scenarios import load_scenario
 from cqp_env.core.storage import write_text_atomic
+import learners
+from cqp_env.online.env import SegmentationStream
+from cqp_env.runs.runner import run_episode
 
 SEARCHED_CLASSES = CLASS_NAMES[:-1]  # `unknown` keeps weight 0
 RANGES = {"alpha": (0.0, 10.0), "lam": (0.0, 5.0), "reg": (1e-3, 10.0), "lr": (3e-3, 0.5),
@@ -110,8 +114,6 @@ class LearnerSearch:
     start = "defaults"
 
     def __init__(self, learner: str, loss: str):
-        import learners  # noqa: PLC0415
-
         if learner not in learners.available():
             raise ValueError(f"--learner {learner!r}: unknown learner; available: {', '.join(learners.available())}")
         self.defaults = learners.make(learner).hyper
@@ -154,10 +156,6 @@ def _learner_spec(name: str, params: dict, rate: str = "lr") -> str:
 
 def episode_accuracies(scenario, setting: Setting, seed: int, cache_dir=None) -> list:
     """Prequential accuracy of every frame the learner reaches on one scenario and run seed."""
-    import learners  # noqa: PLC0415
-    from cqp_env.online.env import SegmentationStream  # noqa: PLC0415
-    from cqp_env.runs.runner import run_episode  # noqa: PLC0415
-
     key = (str(scenario.path), scenario.name, scenario.worlds, None if cache_dir is None else str(cache_dir))
     env = _ENVS.get(key)
     if env is None:  # one env per scenario and process: its frame sources are opened once
@@ -328,7 +326,6 @@ def _space(distribution) -> list:
 def _one_thread():
     """Pool worker set-up: one thread for torch and BLAS (the pool is the parallelism)."""
     import torch  # noqa: PLC0415
-    from threadpoolctl import threadpool_limits  # noqa: PLC0415
 
     torch.set_num_threads(1)
     threadpool_limits(limits=1)  # stays in force: the limiter is never restored in this process

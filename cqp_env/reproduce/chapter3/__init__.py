@@ -14,12 +14,20 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from tqdm.auto import tqdm
+
 from cqp_env.crf.compare import CURVE_SIZES, GENERAL_BUDGET
 from cqp_env.reproduce.chapter3.grid import GRID, best_weight
 from cqp_env.reproduce.chapter3.thesis import TABLE_3_2
 from cqp_env.reproduce.chapter3.inference import METHODS, PAIRWISE, TABLE_METHODS, Unit, run_units, theta_for
 from cqp_env.reproduce.chapter3.worlds import TEST_DRIVES, TRAINING_DRIVES, UNARIES, World
 from cqp_env.core.storage import write_text_atomic
+from cqp_env.online.source_problems import SourceProblems
+from cqp_env.reproduce.chapter3 import figures
+from cqp_env.reproduce.chapter3 import figures, tables
+from cqp_env.reproduce.chapter3.energy import frame_comparison, tiny_problems, tiny_study
+from cqp_env.reproduce.chapter3.summary import class_rows, macro_row, metric_row, world_scores
+from cqp_env.reproduce.chapter3.worlds import world_frames
 
 ALL_METHODS = tuple(METHODS)  # the table's seven and `map`
 
@@ -73,12 +81,6 @@ def write_item(folder: Path, name: str, payload: dict | None = None, markdown: s
 
 def reproduce(out, config: Chapter3Config = FULL, cache_dir=None, progress: bool = True, workers: int = 2) -> str:
     """Compute and write everything of Chapter 3 under `out` (`workers` processes); return the tables as Markdown."""
-    from tqdm.auto import tqdm  # noqa: PLC0415
-
-    from cqp_env.online.source_problems import SourceProblems  # noqa: PLC0415
-    from cqp_env.reproduce.chapter3 import figures, tables  # noqa: PLC0415
-    from cqp_env.reproduce.chapter3.summary import class_rows, macro_row, metric_row, world_scores  # noqa: PLC0415
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cache_dir = Path(cache_dir) if cache_dir is not None else out / ".cache"
@@ -178,8 +180,6 @@ def reproduce(out, config: Chapter3Config = FULL, cache_dir=None, progress: bool
 
 def energy_domination(config, unit, searched, weight, unit_scores, searched_scores, seeds, drives, metric_row) -> dict:
     """Tiny problems (exact MAP) and the evaluation frames (α-expansion MAP at CQP's weight) against CQP's stop."""
-    from cqp_env.reproduce.chapter3.energy import frame_comparison, tiny_problems, tiny_study  # noqa: PLC0415
-
     keys = {"f1": "macro_f1", "accuracy": "accuracy"}
     rows = []
     for protocol, results, scores, w in (("methods", unit, unit_scores, 1.0),
@@ -197,10 +197,6 @@ def energy_domination(config, unit, searched, weight, unit_scores, searched_scor
 
 def trace_figures(out: Path, world: World, config: Chapter3Config, cache_dir):
     """Figures 3.9 and 3.10 for the first scored frame of the first evaluation world, at unit Θ."""
-    from cqp_env.online.source_problems import SourceProblems  # noqa: PLC0415
-    from cqp_env.reproduce.chapter3 import figures  # noqa: PLC0415
-    from cqp_env.reproduce.chapter3.worlds import world_frames  # noqa: PLC0415
-
     position, problem, _ = world_frames(world, config.length, config.every, cache_dir).frames[0]
     trace = figures.cqp_trace(problem, theta_for(1.0), PAIRWISE, config.trace_iterations)
     frame = SourceProblems(world.spec, config.length, seed=world.seed, cache_dir=cache_dir, progress=False).frame(position)

@@ -11,6 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 from cqp_env.reproduce.chapter3.inference import PAIRWISE, theta_for
+from cqp_env.crf import objective, solve
+from cqp_env.crf import random_problem
+from cqp_env.crf.reduction import reduce_problem
+from cqp_env.reproduce.chapter3.worlds import plda_problem
 
 MAX_REDUCED = 7  # 7⁷ ≈ 8·10⁵ labellings per enumeration
 TINY_SIZE = 16   # superpixels of a tiny random problem (one laser segment of up to 16)
@@ -18,10 +22,6 @@ TINY_SIZE = 16   # superpixels of a tiny random problem (one laser segment of up
 
 def tiny_problems(count: int, first_seed: int = 0) -> list:
     """`count` seeded pLDA-only random problems of TINY_SIZE superpixels reducing to ≤ MAX_REDUCED nodes, with seeds."""
-    from cqp_env.crf import random_problem  # noqa: PLC0415
-    from cqp_env.crf.reduction import reduce_problem  # noqa: PLC0415
-    from cqp_env.reproduce.chapter3.worlds import plda_problem  # noqa: PLC0415
-
     chosen, seed = [], first_seed
     while len(chosen) < count:
         problem = plda_problem(random_problem(TINY_SIZE, seed=seed, segment_size=TINY_SIZE, coverage=0.9))
@@ -39,8 +39,6 @@ def size_accuracy(problem, labels) -> float:
 
 def tiny_study(problems, weights) -> dict:
     """Per weight: objective and accuracy of the unary argmax, CQP, α-expansion (`map`) and the exact MAP."""
-    from cqp_env.crf import objective, solve  # noqa: PLC0415
-
     solvers = {"unary": ("unary", {}), "cqp": ("cqp", {}), "map": ("hop", {"gamma_max": 1e6}), "exact": ("exact", {})}
     study = {}
     for weight in weights:

@@ -11,6 +11,11 @@ import numpy as np
 from cqp_env.core.classes import CLASS_COLOURS, CLASS_NAMES
 from cqp_env.core.storage import write_text_atomic
 from cqp_env.reproduce.plots import pyplot, save_figure
+from cqp_env.crf import objective
+from cqp_env.crf.compare import run_and_report
+from cqp_env.crf.cqp import coefficients, fixed_point_step, initial_mu, relaxed_value
+from cqp_env.crf.reduction import reduce_problem
+from cqp_env.reproduce.chapter3.energy import size_accuracy
 
 FIGURE_3_9_ITERATIONS = (0, 1, 2, 3, 4, 5, 6, 7, 8)  # the thesis shows iterations up to the 8th, then the last
 
@@ -26,10 +31,6 @@ class Trace:
 
 def cqp_trace(problem, theta, pairwise: str, iterations: int) -> Trace:
     """Run `iterations` fixed-point updates of CQP (Eq. 3.18/3.19) from its start, keeping every iterate."""
-    from cqp_env.crf import objective  # noqa: PLC0415
-    from cqp_env.crf.cqp import coefficients, fixed_point_step, initial_mu, relaxed_value  # noqa: PLC0415
-    from cqp_env.crf.reduction import reduce_problem  # noqa: PLC0415
-
     reduction = reduce_problem(problem, pairwise, True)
     coef = coefficients(reduction, theta)
     mu = initial_mu(coef)
@@ -91,8 +92,6 @@ def figure_3_10(trace: Trace, path, caption: str) -> Path:
 
 def write_trace_data(trace: Trace, problem, path, about: dict) -> Path:
     """The data behind Figures 3.9/3.10: per iteration J, discrete objective, accuracy and labels changed."""
-    from cqp_env.reproduce.chapter3.energy import size_accuracy  # noqa: PLC0415
-
     changed = [0] + [int(np.sum(a != b)) for a, b in zip(trace.labels[1:], trace.labels[:-1])]
     rows = [{"iteration": k, "relaxed_objective": trace.relaxed[k], "objective": trace.discrete[k],
              "accuracy": size_accuracy(problem, trace.labels[k]), "labels_changed": changed[k]}
@@ -121,8 +120,6 @@ def grid_figure(curves: dict, chosen: dict, path, caption: str) -> Path:
 
 def figure_3_12(folder, sizes, repeats: int, general_budget: float) -> Path:
     """Solve time against m (cqp_env.crf.compare on random problems): solver_comparison.json and solver_times.png."""
-    from cqp_env.crf.compare import run_and_report  # noqa: PLC0415
-
     run_and_report(sizes=sizes, repeats=repeats, general_budget=general_budget, pairwise="contrast", out=folder,
                    resume=True, table_size=max(sizes), progress=False, echo=lambda text: None,
                    min_timed=0.5 if repeats > 1 else 0.0)

@@ -21,6 +21,8 @@ import numpy as np
 from cqp_env.core.classes import N_CLASSES
 from cqp_env.core.metrics import frame_confusion
 from cqp_env.core.storage import write_text_atomic
+from cqp_env.crf import objective, solve
+from cqp_env.reproduce.chapter3.worlds import world_frames
 
 PAIRWISE = "contrast"
 HARD = 1e6  # robust-Pⁿ weight per segment member that makes splitting a segment prohibitive
@@ -48,8 +50,6 @@ def theta_for(weight: float) -> np.ndarray:
 def frame_record(problem, pixels, method: str, weight: float) -> dict:
     """One method on one frame: its confusion matrix, objectives of Eq. 4.4a (constrained: None when it splits a
     laser segment), iterations and wall time."""
-    from cqp_env.crf import objective, solve  # noqa: PLC0415
-
     name, options = METHODS[method]
     theta = theta_for(weight)
     start = time.perf_counter()
@@ -99,8 +99,6 @@ class WorldResults:
 
 def run_world(world, weight: float, methods, store, length: int, every: int, cache_dir) -> dict:
     """{method: frame records} of `methods` on the world's scored frames at `weight`, computing what is missing."""
-    from cqp_env.reproduce.chapter3.worlds import world_frames  # noqa: PLC0415
-
     settings = {"drive": world.drive, "world_seed": world.seed, "weight": float(weight), "length": int(length),
                 "every": int(every), "pairwise": PAIRWISE}
     results = WorldResults(Path(store) / world.name / f"weight_{float(weight):g}.json", settings)

@@ -6,6 +6,7 @@ import dataclasses
 from dataclasses import dataclass
 
 from cqp_env.scenarios import WORLD_RANGES
+from cqp_env.online.source_problems import SourceProblems
 
 TEST_DRIVES = ("0093", "0095", "0021", "0059", "0043")  # §3.4's validation drives
 TRAINING_DRIVES = ("0048", "0091", "0106")  # §3.4's training drives: the weight grid search only
@@ -58,8 +59,6 @@ def plda_problem(problem):
 
 def world_frames(world: World, length: int, every: int, cache_dir, progress: bool = False) -> WorldFrames:
     """Frames 0, every, 2·every, … of the first `length` of the world, prepared (or read) through the cache."""
-    from cqp_env.online.source_problems import SourceProblems  # noqa: PLC0415
-
     if every < 1 or length < 1:
         raise ValueError(f"world frames: length and every must be ≥ 1, got {length} and {every}")
     source = SourceProblems(world.spec, length, seed=world.seed, cache_dir=cache_dir, progress=progress)

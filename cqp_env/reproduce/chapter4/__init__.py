@@ -24,6 +24,16 @@ from cqp_env.reproduce.chapter3 import json_safe, write_item  # a table's JSON (
 from cqp_env.reproduce.chapter4.thesis import FIGURES
 from cqp_env.scenarios import SHIPPED_DIR, WORLD_RANGES, load_scenario
 from cqp_env.core.storage import write_text_atomic
+import learners
+from cqp_env.crf.loss_file import TUNED_PATH
+from cqp_env.crf.loss_file import resolve_loss
+from cqp_env.reproduce.chapter4 import figures
+from cqp_env.reproduce.chapter4 import tables
+from cqp_env.reproduce.chapter4.leaderboard import leaderboard, leaderboard_markdown
+from cqp_env.reproduce.chapter4.runs import fit_oracles, prepare_worlds
+from cqp_env.reproduce.chapter4.tables import figure_summary_markdown
+from cqp_env.runs.learner_specs import LEARNERS_PATH, tuned_specs
+from cqp_env.runs.runner import sweep
 
 DRIVES = ("drive_0071", "drive_0095", "drive_0038", "drive_0093")
 LEARNERS = {"fixed": "frozen", "online": "adagrad-reset", "partial": "partial:inner=adagrad-reset"}
@@ -73,8 +83,6 @@ QUICK = Chapter4Config(run_seeds=(0, 1), drive_frames=4, switch_frames=4, recove
 
 def available_losses(losses) -> tuple:
     """The configured losses that exist now (`tuned` needs its loss file), and a note on any left out."""
-    from cqp_env.crf.loss_file import TUNED_PATH  # noqa: PLC0415
-
     kept = tuple(loss for loss in losses if loss != "tuned" or TUNED_PATH.exists())
     if not kept:
         raise ValueError(f"chapter 4: none of the losses {list(losses)} exists")
@@ -86,10 +94,6 @@ def available_losses(losses) -> tuple:
 def board_specs(loss: str, config: Chapter4Config) -> dict:
     """{learner: spec} the leaderboard runs under `loss`: the tuned spec where `cqp-env tune-learners` chose one
     under this loss, else the learner's name (its defaults)."""
-    import learners  # noqa: PLC0415
-
-    from cqp_env.runs.learner_specs import LEARNERS_PATH, tuned_specs  # noqa: PLC0415
-
     tuned = tuned_specs(loss, config.specs_file or LEARNERS_PATH)
     return {name: tuned.get(name, name) for name in config.leaderboard_learners or learners.available()}
 
@@ -110,8 +114,6 @@ def role_learners(loss: str, specs: dict | None = None) -> dict:
     """Fixed, online and partial CQP's learner specs under `loss`: ADAGRAD-with-reset's tuned spec among `specs`
     (the leaderboard's), else the one named in the loss file's provenance (`cqp-env tune-loss`), else its defaults;
     partial CQP runs the same rule on its partial updates."""
-    from cqp_env.crf.loss_file import resolve_loss  # noqa: PLC0415
-
     tuned = (specs or {}).get(LEARNERS["online"])
     if tuned in (None, LEARNERS["online"]):
         tuned = resolve_loss(loss).provenance.get("learner")
@@ -178,9 +180,6 @@ def plan(config: Chapter4Config, losses, out) -> Plan:
 
 def run_all(plan_: Plan, config: Chapter4Config, out, backend: str = "local", workers: int = 2, progress=True):
     """Prepare every world's frames once, sweep every run (resumable), then fit the missing oracles."""
-    from cqp_env.reproduce.chapter4.runs import fit_oracles, prepare_worlds  # noqa: PLC0415
-    from cqp_env.runs.runner import sweep  # noqa: PLC0415
-
     tasks = plan_.tasks(out)
     prepare_worlds(sorted({t.scenario for t in tasks}), config.run_seeds, out)
     sweep(tasks, backend=backend, workers=workers, progress=progress)
@@ -192,10 +191,6 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
               board_out=None) -> str:
     """Run and write everything of Chapter 4 under `out` and the leaderboard beside it (`board_out`, default the
     folder above `out`); return the Markdown of every item."""
-    from cqp_env.reproduce.chapter4 import figures  # noqa: PLC0415
-    from cqp_env.reproduce.chapter4 import tables  # noqa: PLC0415
-    from cqp_env.reproduce.chapter4.leaderboard import leaderboard, leaderboard_markdown  # noqa: PLC0415
-
     out = Path(out)
     runs_dir = out / ".runs"
     losses, note = available_losses(config.losses)
@@ -286,8 +281,6 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
 
 def _figure(out: Path, name: str, title: str, data: dict, provenance: dict, about: str, table: str = "") -> str:
     """Write a figure's data and Markdown (what ran, the thesis's statement, ours, the image, a table); return it."""
-    from cqp_env.reproduce.chapter4.tables import figure_summary_markdown  # noqa: PLC0415
-
     text = figure_summary_markdown(title, about, FIGURES[name], data["agreement"], f"{name}.png")
     text += "\n\n" + table if table else ""
     write_item(out, name, {**data, **provenance}, text)

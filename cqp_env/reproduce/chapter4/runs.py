@@ -10,14 +10,20 @@ import json
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import yaml
+from threadpoolctl import threadpool_limits
+from tqdm.auto import tqdm
 
 from cqp_env.runs.runner import RunTask, read_csv
 from cqp_env.scenarios import derived_mapping, load_scenario
 from cqp_env.core.storage import write_text_atomic
 from cqp_env.online.scenario_frames import StandInWarning
+from cqp_env.online.scenario_frames import ScenarioFrames
+from cqp_env.oracle import write_oracle_file
 
 WORLDS = "evaluation"
 
@@ -76,8 +82,6 @@ def oracle_file(out, scenario: str, seed: int) -> Path:
 
 def prepare_worlds(scenarios, seeds, out):
     """Prepare the frames of every cut scenario's worlds of every run seed once, before workers start."""
-    from cqp_env.online.scenario_frames import ScenarioFrames  # noqa: PLC0415
-
     for path in scenarios:
         for seed in seeds:
             ScenarioFrames(load_scenario(path), cache_dir=Path(out) / ".cache", run_seed=int(seed)).prepare()
@@ -89,9 +93,6 @@ ORACLE_LOSS = "thesis"  # the oracle is fitted from ground truth: its Θ and acc
 def _fit_oracle(job) -> str:
     """Worker: the oracle file of one cut scenario and run seed (one thread for torch and BLAS)."""
     import torch  # noqa: PLC0415
-    from threadpoolctl import threadpool_limits  # noqa: PLC0415
-
-    from cqp_env.oracle import write_oracle_file  # noqa: PLC0415
 
     scenario, seed, out, budget = job
     torch.set_num_threads(1)
@@ -105,11 +106,6 @@ def _fit_oracle(job) -> str:
 
 def fit_oracles(scenarios, seeds, out, budget, workers: int = 2, progress: bool = True):
     """The oracle of every cut scenario and run seed that has none yet, on `workers` processes."""
-    import multiprocessing  # noqa: PLC0415
-    from concurrent.futures import ProcessPoolExecutor  # noqa: PLC0415
-
-    from tqdm.auto import tqdm  # noqa: PLC0415
-
     jobs = [(s, int(k), str(out), budget) for s in scenarios for k in seeds if not oracle_file(out, s, k).exists()]
     with tqdm(total=len(jobs), desc="oracles", unit="fit", disable=not progress) as bar:
         if workers == 1:
