@@ -42,18 +42,7 @@ def modules(package: str) -> dict:
 
 def imported(path: Path, name: str, known) -> set:
     """First-party modules a file imports anywhere in it (a `from package import submodule` names the submodule)."""
-    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-    targets = set()
-    for node in ast.walk(ast.parse(path.read_text(), str(path))):
-        if isinstance(node, ast.Import):
-            targets.update(alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            base = node.module or ""
-            if node.level:
-                anchor = package.split(".")[:len(package.split(".")) - node.level + 1]
-                base = ".".join(anchor + ([base] if base else []))
-            for alias in node.names:
-                targets.add(f"{base}.{alias.name}" if f"{base}.{alias.name}" in known else base)
+    targets = imported_from(ast.parse(path.read_text(), str(path)), path, name, known)
     return {target for target in targets if target in known or target.split(".")[0] in ("cqp_env", "learners")}
 
 
