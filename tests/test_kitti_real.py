@@ -429,11 +429,11 @@ def test_real_scans_agree_with_the_pixel_labels_where_they_project():
 
 def test_frame_source_hands_the_pixel_labels_of_real_layouts_to_the_metrics(tmp_path):
     """What Chapter 3 on real frames reads: problems of a scanless folder, scored on pixels."""
-    from cqp_env.online.source_problems import FrameSource
+    from cqp_env.online.source_problems import SourceProblems
     from cqp_env.core.metrics import frame_metrics
 
     folder = labelled_folder(tmp_path / "set", colour=True)
-    source = FrameSource(f"kitti:{folder}", frames=3, cache_dir=tmp_path / "cache", progress=False)
+    source = SourceProblems(f"kitti:{folder}", frames=3, cache_dir=tmp_path / "cache", progress=False)
     problem, pixels = source.load(2)
     np.testing.assert_array_equal(pixels, open_source(f"kitti:{folder}").frame(2).labels)
     assert scoring_unit(problem, pixels) == "pixels"

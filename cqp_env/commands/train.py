@@ -9,6 +9,7 @@ from pathlib import Path
 
 from cqp_env.commands import add_kitti_option
 from cqp_env.perception.pipeline import model_sets
+from cqp_env.perception.plda import PLDA
 from cqp_env.sources import SourceSpecError, open_source
 from cqp_env.core.storage import write_text_atomic
 
@@ -43,7 +44,6 @@ def provenance(sources, frames, command: str, **figures) -> dict:
 
 
 def run(args) -> int:
-    from cqp_env.perception.plda import PLDA
     from cqp_env.perception.training import FrameSelection, train_plda
 
     if args.every < 1:
