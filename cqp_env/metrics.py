@@ -51,7 +51,15 @@ def scores(confusion) -> dict:
         result[f"macro_{name}"] = float(np.nanmean(chosen)) if np.any(np.isfinite(chosen)) else float("nan")
         for k, class_name in enumerate(CLASS_NAMES):
             result[f"{name}[{class_name}]"] = float(values[k])
+    result["macro_f1_thesis"] = f1_thesis(result["macro_precision"], result["macro_recall"])
     return result
+
+
+def f1_thesis(macro_precision: float, macro_recall: float) -> float:
+    """Table 3.2's "F1 Score": 2·P̄·R̄/(P̄ + R̄) of the macro precision and recall (DESIGN "Metrics"; every printed
+    row equals it, not the mean of per-class F1s); NaN when either is undefined or both are 0."""
+    p, r = float(macro_precision), float(macro_recall)
+    return 2 * p * r / (p + r) if np.isfinite(p) and np.isfinite(r) and p + r > 0 else float("nan")
 
 
 def frame_confusion(problem, labels, pixel_labels=None):

@@ -4,7 +4,8 @@ import pytest
 from sklearn.metrics import accuracy_score, precision_recall_fscore_support
 
 from cqp_env.classes import CLASS_NAMES, UNLABELLED
-from cqp_env.metrics import MACRO_CLASSES, confusion_matrix, frame_metrics, scores
+from cqp_env.metrics import MACRO_CLASSES, confusion_matrix, f1_thesis, frame_metrics, scores
+from cqp_env.reproduce.thesis import TABLE_3_2
 from cqp_env.problem import FrameProblem
 
 
@@ -34,6 +35,22 @@ def test_scores_match_sklearn_with_weights():
     macro = list(MACRO_CLASSES)
     assert result["macro_f1"] == pytest.approx(np.mean(f[macro]))
     assert result["macro_precision"] == pytest.approx(np.mean(p[macro]))
+
+
+def test_f1_thesis_by_hand_and_on_table_3_2():
+    # ground (1) 3 right 1 as building; building (3) 1 right 1 as ground; sky (4) 2 right
+    truth = np.array([1, 1, 1, 1, 3, 3, 4, 4])
+    predicted = np.array([1, 1, 1, 3, 3, 1, 4, 4])
+    result = scores(confusion_matrix(truth, predicted))
+    p = (3 / 4 + 1 / 2 + 1) / 3  # precision of ground, building, sky (others absent: left out)
+    r = (3 / 4 + 1 / 2 + 1) / 3
+    assert result["macro_f1_thesis"] == pytest.approx(2 * p * r / (p + r))
+    truth, predicted = np.array([1, 1, 1, 3]), np.array([1, 3, 3, 3])  # P̄ = (1 + 1/3)/2, R̄ = (1/3 + 1)/2
+    result = scores(confusion_matrix(truth, predicted))
+    assert result["macro_f1_thesis"] == pytest.approx(2 / 3) and result["macro_f1"] == pytest.approx(0.5)
+    for method, row in TABLE_3_2.items():  # every printed row, to the rounding of its printed P̄ and R̄ (4 places)
+        assert f1_thesis(row["precision"][0], row["recall"][0]) == pytest.approx(row["f1_thesis"][0], abs=5e-4), method
+    assert np.isnan(f1_thesis(float("nan"), 0.5)) and np.isnan(f1_thesis(0.0, 0.0))
 
 
 def test_absent_class_is_nan_and_left_out_of_macro():

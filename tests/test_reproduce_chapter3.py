@@ -53,7 +53,8 @@ def test_pooled_confusion_equals_the_confusion_of_all_frames_at_once():
 def test_macro_row_averages_drives_per_seed_then_intervals_over_seeds():
     rng = np.random.default_rng(2)
     per_world = {(d, k): {"macro_precision": rng.random(), "macro_recall": rng.random(),
-                          "macro_accuracy": rng.random(), "macro_f1": rng.random()} for d in "ab" for k in (0, 1, 2)}
+                          "macro_accuracy": rng.random(), "macro_f1": rng.random(), "macro_f1_thesis": rng.random(),
+                          "accuracy": rng.random()} for d in "ab" for k in (0, 1, 2)}
     row = macro_row(per_world, [0, 1, 2], ["a", "b"])
     by_seed = [(per_world[("a", k)]["macro_f1"] + per_world[("b", k)]["macro_f1"]) / 2 for k in (0, 1, 2)]
     assert row["f1"] == pytest.approx(np.mean(by_seed))
@@ -119,9 +120,11 @@ def test_tiny_run_writes_the_design_schema(tiny_run):
     assert set(table["methods"]) == set(TABLE_METHODS) == set(table["searched"])
     for protocol in ("methods", "searched"):
         for row in table[protocol].values():
-            for key in ("precision", "recall", "accuracy", "f1", "f1_interval"):
+            for key in ("precision", "recall", "accuracy", "f1", "f1_interval", "f1_thesis", "pixel_accuracy"):
                 assert isinstance(row[key], float) and row[key] >= 0.0
             assert row["f1"] <= 1.0
+            assert row["f1_thesis"] == pytest.approx(2 * row["precision"] * row["recall"]
+                                                     / (row["precision"] + row["recall"]), abs=0.05)
     for row in table["searched"].values():
         assert row["pairwise_weight"] in TINY.grid
     assert table["seeds"] == [0, 1] and table["world_seeds"] == [3000, 3010]

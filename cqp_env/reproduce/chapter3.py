@@ -16,7 +16,7 @@ from pathlib import Path
 
 from cqp_env.crf.compare import CURVE_SIZES, GENERAL_BUDGET
 from cqp_env.reproduce.grid import GRID, best_weight
-from cqp_env.reproduce.thesis import TABLE_3_2
+from cqp_env.reproduce.thesis import thesis_entries
 from cqp_env.reproduce.inference import METHODS, PAIRWISE, TABLE_METHODS, Unit, run_units, theta_for
 from cqp_env.reproduce.worlds import TEST_DRIVES, TRAINING_DRIVES, UNARIES, World
 from cqp_env.storage import write_text_atomic
@@ -126,8 +126,7 @@ def reproduce(out, config: Chapter3Config = FULL, cache_dir=None, progress: bool
     searched_rows = {m: dict(macro_row(searched_scores[m], seeds, drives), pairwise_weight=weight_of[m],
                              theta=theta_for(weight_of[m]).tolist()) for m in ALL_METHODS}
     for m in TABLE_METHODS:
-        methods_rows[m]["thesis"] = {k: v[0] for k, v in TABLE_3_2[m].items()}
-        methods_rows[m]["thesis_spread"] = {k: v[1] for k, v in TABLE_3_2[m].items()}
+        methods_rows[m].update(thesis_entries(m))
     methods_rows["unary"]["calibration_anchor"] = True
     world_seeds = sorted({w.seed for w in evaluation})
     table = {

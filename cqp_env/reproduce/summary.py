@@ -10,6 +10,9 @@ from cqp_env.metrics import scores, student_interval
 from cqp_env.reproduce.inference import pooled_confusion
 
 MACRO = {"precision": "macro_precision", "recall": "macro_recall", "accuracy": "macro_accuracy", "f1": "macro_f1"}
+# Table 3.2's row: the macro scores, Table 3.2's own F1 (DESIGN "Metrics") and overall pixel accuracy beside the
+# per-class binary accuracy the thesis's accuracy column is
+TABLE_3_2_KEYS = dict(MACRO, f1_thesis="macro_f1_thesis", pixel_accuracy="accuracy")
 TABLE_CLASSES = tuple(name for k, name in enumerate(CLASS_NAMES) if k != UNKNOWN)
 
 
@@ -47,8 +50,9 @@ def metric_row(per_world: dict, keys: dict, run_seeds, drives) -> dict:
 
 
 def macro_row(per_world: dict, run_seeds, drives) -> dict:
-    """Table 3.2's row: macro precision, recall, per-class accuracy and F1 with intervals over worlds."""
-    return metric_row(per_world, MACRO, run_seeds, drives)
+    """Table 3.2's row: macro precision, recall, per-class accuracy, F1, f1_thesis and pixel accuracy with intervals
+    over worlds."""
+    return metric_row(per_world, TABLE_3_2_KEYS, run_seeds, drives)
 
 
 def class_rows(per_world: dict, run_seeds, drives) -> dict:

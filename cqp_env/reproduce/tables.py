@@ -9,6 +9,8 @@ from cqp_env.reproduce.summary import MACRO, TABLE_CLASSES
 from cqp_env.reproduce.thesis import METHOD_NAMES, TABLE_3_2, TABLE_3_3, TABLE_3_3_ORDER
 
 COMPARED = (("cqp", "hop"), ("cqp", "qp"), ("cqp", "unary"))
+TABLE_COLUMNS = ("precision", "recall", "accuracy", "f1", "f1_thesis", "pixel_accuracy")
+COLUMNS_HEADER = ("precision | recall | accuracy (per class) | F1 (macro) | F1 (3.2) | pixel accuracy")
 
 
 def share(value, form: str = ".0%") -> str:
@@ -47,18 +49,46 @@ def verdict(differences: dict) -> str:
 
 
 def agreement(methods: dict) -> str:
-    """The sentence on agreement with the thesis's Table 3.2."""
-    ours = {m: methods[m]["f1"] for m in TABLE_METHODS if methods[m]["f1"] is not None}
+    """The sentence on agreement with the thesis's Table 3.2, in Table 3.2's own F1 (`f1_thesis`)."""
+    ours = {m: methods[m]["f1_thesis"] for m in TABLE_METHODS if methods[m].get("f1_thesis") is not None}
     unary = ours.get("unary")
     crf = [m for m in TABLE_METHODS if m != "unary" and m in ours]
     lifts = [ours[m] - unary for m in crf] if unary is not None else []
-    thesis_lifts = [TABLE_3_2[m]["f1"][0] - TABLE_3_2["unary"]["f1"][0] for m in crf]
+    thesis_lifts = [TABLE_3_2[m]["f1_thesis"][0] - TABLE_3_2["unary"]["f1_thesis"][0] for m in crf]
     order = " > ".join(sorted(ours, key=ours.get, reverse=True))
-    thesis_order = " > ".join(sorted(TABLE_3_2, key=lambda m: TABLE_3_2[m]["f1"][0], reverse=True))
-    return (f"The unary row agrees with the thesis by construction (the stand-ins were calibrated to its pLDA F1 "
-            f"of 0.593; here {unary:.3f}). The thesis's CRF methods lift F1 over the unaries by "
-            f"{min(thesis_lifts):+.3f} to {max(thesis_lifts):+.3f}; ours by {min(lifts):+.3f} to {max(lifts):+.3f}. "
-            f"F1 order here: {order}; in the thesis: {thesis_order}.")
+    thesis_order = " > ".join(sorted(TABLE_3_2, key=lambda m: TABLE_3_2[m]["f1_thesis"][0], reverse=True))
+    return (f"In Table 3.2's F1 (2·P̄·R̄/(P̄ + R̄)): the unary row agrees with the thesis by construction (the "
+            f"stand-ins were calibrated to its pLDA F1 of 0.593; here {unary:.3f}). The thesis's CRF methods lift it "
+            f"over the unaries by {min(thesis_lifts):+.3f} to {max(thesis_lifts):+.3f}; ours by {min(lifts):+.3f} to "
+            f"{max(lifts):+.3f}. Order here: {order}; in the thesis: {thesis_order}.")
+
+
+def row_agreement(method: str, row: dict, unary: dict) -> str:
+    """One sentence on what of a method's row agrees with Table 3.2: its F1 (3.2) and its lift over the unaries,
+    each inside or outside our interval."""
+    thesis = TABLE_3_2[method]["f1_thesis"][0]
+    mean, half = row.get("f1_thesis"), row.get("f1_thesis_interval") or 0.0
+    if mean is None:
+        return f"{METHOD_NAMES[method]}: not scored."
+    words = [f"{METHOD_NAMES[method]}: F1 (3.2) {mean:.3f} ± {half:.3f} against the thesis's {thesis:.3f} "
+             f"({'inside' if abs(mean - thesis) <= half else 'outside'} the interval)"]
+    if method != "unary" and unary.get("f1_thesis") is not None:
+        lift, thesis_lift = mean - unary["f1_thesis"], thesis - TABLE_3_2["unary"]["f1_thesis"][0]
+        same = "the same sign as" if np.sign(lift) == np.sign(thesis_lift) else "the opposite sign to"
+        words.append(f"its lift over the unaries {lift:+.3f} has {same} the thesis's {thesis_lift:+.3f}")
+    return "; ".join(words) + "."
+
+
+def macro_cells(row: dict, thesis: dict | None = None) -> str:
+    """A Table 3.2 row's cells: precision, recall, per-class accuracy, macro F1, F1 (3.2) and pixel accuracy, ours ±
+    95 %, with the thesis's value in brackets where the thesis prints one (its F1 beside F1 (3.2))."""
+    cells = []
+    for k in TABLE_COLUMNS:
+        text = cell(row.get(k), row.get(f"{k}_interval"))
+        if thesis is not None and k in thesis:
+            text += f" ({thesis[k][0]:.3f})"
+        cells.append(text)
+    return " | ".join(cells)
 
 
 def table_3_2_markdown(table: dict) -> str:
@@ -69,22 +99,25 @@ def table_3_2_markdown(table: dict) -> str:
              "(each world: the mean over drives of the macro scores of its pooled frames). "
              "Thesis (KITTI, Table 3.2) in brackets.", "",
              "**methods** — unit Θ for every method (the thesis's protocol)", "",
-             "| method | precision | recall | accuracy | F1 |", "|---|---|---|---|---|"]
+             "F1 (macro) is the mean of per-class F1s; F1 (3.2) is 2·P̄·R̄/(P̄ + R̄), what Table 3.2 prints as "
+             "its F1, so the thesis's F1 stands beside it; accuracy is per-class binary accuracy (Table 3.2's column), "
+             "pixel accuracy the overall one.", "",
+             f"| method | {COLUMNS_HEADER} |", "|---|---|---|---|---|---|---|"]
     for method in TABLE_METHODS:
-        row, thesis = table["methods"][method], TABLE_3_2[method]
+        row = table["methods"][method]
         name = METHOD_NAMES[method] + (" — calibration anchor" if method == "unary" else "")
-        lines.append(f"| {name} | " + " | ".join(
-            f"{cell(row[k], row[f'{k}_interval'])} ({thesis[k][0]:.3f})" for k in MACRO) + " |")
-    lines += ["", table["agreement"], "", "Paired over worlds, unit Θ: " + table["verdict"]["methods"], "",
+        lines.append(f"| {name} | {macro_cells(row, TABLE_3_2[method])} |")
+    unary = table["methods"]["unary"]
+    lines += ["", table["agreement"], ""] + [f"- {row_agreement(m, table['methods'][m], unary)}" for m in TABLE_METHODS]
+    lines += ["", "Paired over worlds, unit Θ: " + table["verdict"]["methods"], "",
               "**searched** — each method's best common pairwise weight (unary weight 1) on training worlds "
               f"{table['searched_on']['world_seeds']} of drives {', '.join(table['searched_on']['drives'])}", "",
-              "| method | pairwise weight | unary : pairwise | precision | recall | accuracy | F1 | F1 at unit Θ |",
-              "|---|---|---|---|---|---|---|---|"]
+              f"| method | pairwise weight | unary : pairwise | {COLUMNS_HEADER} | F1 at unit Θ |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for method in TABLE_METHODS:
         row, unit = table["searched"][method], table["methods"][method]
         lines.append(f"| {METHOD_NAMES[method]} | {row['pairwise_weight']:g} | {1 / row['pairwise_weight']:g} | "
-                     + " | ".join(cell(row[k], row[f"{k}_interval"]) for k in MACRO)
-                     + f" | {cell(unit['f1'], unit['f1_interval'])} |")
+                     f"{macro_cells(row)} | {cell(unit['f1'], unit['f1_interval'])} |")
     lines += ["", "Paired over worlds, searched weights: " + table["verdict"]["searched"], ""]
     return "\n".join(lines)
 

@@ -1,24 +1,33 @@
 """The thesis's numbers for Chapter 3 (§3.4, KITTI validation images of drives 0093, 0095, 0021, 0059, 0043),
 as printed in Tables 3.2 and 3.3, to stand beside ours."""
 
-# Table 3.2: mean ± the thesis's spread for precision, recall, per-class accuracy, F1 (macro over six classes).
+# Table 3.2: mean ± the thesis's spread for macro precision, recall, per-class binary accuracy and its "F1 Score",
+# which is 2·P̄·R̄/(P̄ + R̄) of the row's macro precision and recall (`f1_thesis`), not the mean of per-class F1s.
 # The extracted text interleaves some rows' ± values with the next row; where a value is ambiguous it is None.
 TABLE_3_2 = {
     "unary": {"precision": (0.7027, 0.045), "recall": (0.5127, 0.061), "accuracy": (0.8826, 0.045),
-              "f1": (0.5927, 0.057)},
+              "f1_thesis": (0.5927, 0.057)},
     "icm": {"precision": (0.7671, 0.032), "recall": (0.8023, 0.048), "accuracy": (0.9185, 0.044),
-            "f1": (0.7843, 0.061)},
+            "f1_thesis": (0.7843, 0.061)},
     "mcmc": {"precision": (0.7629, 0.032), "recall": (0.7999, 0.041), "accuracy": (0.9116, 0.024),
-             "f1": (0.7810, 0.062)},
+             "f1_thesis": (0.7810, 0.062)},
     "lbp": {"precision": (0.7435, 0.051), "recall": (0.7197, 0.081), "accuracy": (0.9024, 0.053),
-            "f1": (0.7314, 0.067)},
+            "f1_thesis": (0.7314, 0.067)},
     "qp": {"precision": (0.8001, 0.032), "recall": (0.7645, 0.048), "accuracy": (0.9150, 0.053),
-           "f1": (0.7818, 0.040)},
+           "f1_thesis": (0.7818, 0.040)},
     "hop": {"precision": (0.8319, 0.072), "recall": (0.8143, 0.067), "accuracy": (0.9278, 0.022),
-            "f1": (0.8230, 0.070)},
+            "f1_thesis": (0.8230, 0.070)},
     "cqp": {"precision": (0.8549, 0.079), "recall": (0.8424, 0.078), "accuracy": (0.9507, 0.025),
-            "f1": (0.8482, 0.076)},
+            "f1_thesis": (0.8482, 0.076)},
 }
+
+
+
+def thesis_entries(method: str) -> dict:
+    """A table row's `thesis` (Table 3.2's printed means; its F1 as `f1_thesis`) and `thesis_spread` entries."""
+    return {"thesis": {k: v[0] for k, v in TABLE_3_2[method].items()},
+            "thesis_spread": {k: v[1] for k, v in TABLE_3_2[method].items()}}
+
 
 # Table 3.3: per class, HOP and CQP (no spreads printed).
 TABLE_3_3 = {
