@@ -22,6 +22,13 @@ def configure(parser):
     parser.add_argument("--seeds", nargs="+", type=int,
                         help="run seeds, one world each (default: 0 1 2 3 4, quick 0 1)")
     parser.add_argument("--cache", help="Chapter 3: folder for prepared frames (default OUT/.cache)")
+    parser.add_argument("--real", action="append", metavar="SOURCE",
+                        help="Chapter 3 on real labelled frames instead of the stand-ins (repeatable): a labelled-image "
+                             "folder 'kitti:PATH' or a sequence 'kitti:ROOT/sequences/SS?pixel_labels=PATH'; writes "
+                             "OUT/chapter3-real/ (cqp_env.reproduce.chapter3_real)")
+    parser.add_argument("--train", metavar="SOURCE",
+                        help="with --real: real labelled frames to fit pLDA and search the pairwise weight on (without "
+                             "it the shipped real pLDA runs and only the unit-Θ table is made)")
     parser.add_argument("--losses", nargs="+", metavar="LOSS",
                         help="Chapter 4: losses to run each item under (default: thesis tuned; tuned is left out, "
                              "with a note, while its loss file does not exist)")
@@ -42,6 +49,8 @@ def run(args) -> int:
 
     out = Path(args.out)
     chapters = args.chapter or ["3", "4"]
+    if args.real or args.train:
+        return _real_chapter3(args, out, chapters)
     config4 = _chapter4_config(args, chapter4) if "4" in chapters else None  # checked before any work starts
     if "3" in chapters:
         config = chapter3.QUICK if args.quick else chapter3.FULL
@@ -51,6 +60,20 @@ def run(args) -> int:
                                  workers=args.workers))
     if config4 is not None:
         print(chapter4.reproduce(out / "chapter4", config4, backend=args.backend, workers=args.workers))
+    print(f"index: {index.write_index(out)}")
+    return 0
+
+
+def _real_chapter3(args, out, chapters) -> int:
+    """`--real`: Chapter 3 on real frames only (the sources are opened, so a bad one fails before any work)."""
+    from cqp_env.reproduce import chapter3_real, index  # noqa: PLC0415
+    from cqp_env.sources import open_source  # noqa: PLC0415
+
+    if chapters != ["3"] or not args.real:
+        raise ValueError("--real and --train belong to Chapter 3: give --chapter 3 and at least one --real SOURCE")
+    for spec in args.real + ([args.train] if args.train else []):
+        open_source(spec)
+    print(chapter3_real.reproduce(out, args.real, args.train, cache_dir=args.cache or out / ".cache"))
     print(f"index: {index.write_index(out)}")
     return 0
 

@@ -48,7 +48,7 @@ def frame_names(source) -> list:
     names = getattr(source, "names", None)
     if names is not None:
         return list(names)
-    return [f"{frame.drive}_{frame.index}" for frame in source]
+    return [f"{frame.drive}_{int(frame.index):06d}" for frame in source]
 
 
 def sequence_of(name: str) -> str:
