@@ -118,6 +118,11 @@ def real_rows(args) -> list:
     return rows
 
 
+def weight_text(weight) -> str:
+    """A grid weight as the Chapter 3 docs write it: 2, 1, 1/2, …, 1/256."""
+    return f"{weight:g}" if weight >= 1 else f"1/{round(1 / weight)}"
+
+
 def cell(entry) -> str:
     if entry is None or entry.get("mean") is None:
         return "—"
@@ -137,7 +142,7 @@ def markdown(rows) -> str:
         cells += [cell(row.get(k)) for k in ("plda_f1", "plda_f1_thesis", "plda_accuracy", "error_locality")]
         unit, best = row.get("crf_unit", {}), row.get("crf_best", {})
         cells += [cell(unit.get("f1")), cell(unit.get("accuracy")),
-                  f"{row['best_weight']:g}" if "best_weight" in row else "—", cell(best.get("f1")), cell(best.get("accuracy"))]
+                  weight_text(row["best_weight"]) if "best_weight" in row else "—", cell(best.get("f1")), cell(best.get("accuracy"))]
         cells += [cell(row.get(k)) for k in LASER_KEYS]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
