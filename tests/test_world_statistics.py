@@ -98,3 +98,34 @@ def test_population_row_intervals_over_frames_and_a_given_weight():
     assert given["best_weight"] == 0.5 and given["best_weight_from"] == "given"
     with pytest.raises(ValueError, match="no frames"):
         population_row(Population("empty", "", []))
+
+
+class _Named:
+    identity = "named"
+
+    def __init__(self, names):
+        self.names = names
+
+    def __len__(self):
+        return len(self.names)
+
+    def frame(self, i):
+        return self.names[i]
+
+
+def test_leave_one_sequence_out_folds_and_frame_positions():
+    from cqp_env.reproduce.calibration_frames import FramePositions, sequence_folds
+
+    source = _Named(["00_000020", "00_000100", "05_000010", "08_000800", "08_000900"])
+    folds = sequence_folds(source)
+    assert folds == {"00": ([2, 3, 4], [0, 1]), "05": ([0, 1, 3, 4], [2]), "08": ([0, 1, 2], [3, 4])}
+    for fit, score in folds.values():  # a fold never fits on a frame it scores
+        assert not set(fit) & set(score) and sorted(fit + score) == list(range(5))
+    subset = FramePositions(source, [3, 0])
+    assert len(subset) == 2 and subset.frame(0) == "08_000800" and subset.identity == "named@3,0"
+    with pytest.raises(ValueError, match="outside"):
+        FramePositions(source, [5])
+    with pytest.raises(ValueError, match="two or more sequences"):
+        sequence_folds(_Named(["00_000001", "00_000002"]))
+    with pytest.raises(ValueError, match="SS_FFFFFF"):
+        sequence_folds(_Named(["frame_a", "00_000002"]))
