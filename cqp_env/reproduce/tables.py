@@ -57,8 +57,9 @@ def agreement(methods: dict) -> str:
     thesis_lifts = [TABLE_3_2[m]["f1_thesis"][0] - TABLE_3_2["unary"]["f1_thesis"][0] for m in crf]
     order = " > ".join(sorted(ours, key=ours.get, reverse=True))
     thesis_order = " > ".join(sorted(TABLE_3_2, key=lambda m: TABLE_3_2[m]["f1_thesis"][0], reverse=True))
-    return (f"In Table 3.2's F1 (2·P̄·R̄/(P̄ + R̄)): the unary row agrees with the thesis by construction (the "
-            f"stand-ins were calibrated to its pLDA F1 of 0.593; here {unary:.3f}). The thesis's CRF methods lift it "
+    return (f"In Table 3.2's F1 (2·P̄·R̄/(P̄ + R̄)): the unary row is the calibration anchor (the stand-ins were "
+            f"calibrated to bring their pLDA's macro F1 near the thesis's 0.593, which is this F1, not a macro F1; "
+            f"here {unary:.3f}). The thesis's CRF methods lift it "
             f"over the unaries by {min(thesis_lifts):+.3f} to {max(thesis_lifts):+.3f}; ours by {min(lifts):+.3f} to "
             f"{max(lifts):+.3f}. Order here: {order}; in the thesis: {thesis_order}.")
 
