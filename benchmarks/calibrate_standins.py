@@ -75,6 +75,7 @@ def simulated_rows(args) -> list:
     small = fit_plda(training, Path(args.cache) / "models")
     rows = []
     for label, plda in (("sim pLDA", args.plda), (f"sim pLDA, {args.sim_train_frames} frames", small)):
+        first = len(rows)
         together = []
         for drive in args.stand_ins:
             records = [r for seed in args.seeds for r in
@@ -85,6 +86,8 @@ def simulated_rows(args) -> list:
                                                   records)))
         rows.append(population_row(Population(f"stand-ins together ({label})",
                                               f"drives {', '.join(args.stand_ins)}, worlds {args.seeds}", together)))
+        for row in rows[first:]:
+            row["shares_repeated"] = plda is small  # the same frames: their class shares and laser already shown
     return rows
 
 
@@ -130,22 +133,29 @@ def cell(entry) -> str:
 
 
 def markdown(rows) -> str:
-    """The world-versus-KITTI table: one row per population, mean ± Student-t 95 % over its frames (n frames)."""
-    head = (["population", "n frames"] + [f"share {c}" for c in SHOWN_CLASSES]
-            + ["pLDA F1", "pLDA F1 (3.2)", "pLDA accuracy", "error locality", "QP − unary F1 (unit Θ)",
-               "QP − unary accuracy (unit Θ)", "best weight", "QP − unary F1 (best)", "QP − unary accuracy (best)",
-               "superpixels with hits", "area in groups", "group purity"])
-    lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
-    for row in rows:
-        shares = row.get("class_shares", {})
-        cells = [row["name"], str(row["frames"])] + [cell(shares.get(c)) for c in SHOWN_CLASSES]
-        cells += [cell(row.get(k)) for k in ("plda_f1", "plda_f1_thesis", "plda_accuracy", "error_locality")]
-        unit, best = row.get("crf_unit", {}), row.get("crf_best", {})
-        cells += [cell(unit.get("f1")), cell(unit.get("accuracy")),
-                  weight_text(row["best_weight"]) if "best_weight" in row else "—", cell(best.get("f1")), cell(best.get("accuracy"))]
-        cells += [cell(row.get(k)) for k in LASER_KEYS]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    """The world-versus-KITTI tables (class shares; pLDA and the CRF; the laser): one row per population, mean ±
+    Student-t 95 % over its frames (n frames)."""
+    def table(head, cells_of, chosen):
+        lines = ["| population | n | " + " | ".join(head) + " |", "|---" * (len(head) + 2) + "|"]
+        lines += [f"| {row['name']} | {row['frames']} | " + " | ".join(cells_of(row)) + " |" for row in chosen]
+        return "\n".join(lines)
+
+    def crf_cells(row):
+        unit, best = row["crf_unit"], row["crf_best"]
+        return ([cell(row[k]) for k in ("plda_f1", "plda_f1_thesis", "plda_accuracy", "error_locality")]
+                + [cell(unit["f1"]), cell(unit["accuracy"]), weight_text(row["best_weight"]), cell(best["f1"]),
+                   cell(best["accuracy"])])
+
+    imaged = [row for row in rows if "class_shares" in row and row["plda_f1"]["n"]]
+    scanned = [row for row in rows if not row.get("shares_repeated") and any((row.get(k) or {}).get("n") for k in LASER_KEYS)]
+    return "\n\n".join((
+        table([f"share {c}" for c in SHOWN_CLASSES], lambda row: [cell(row["class_shares"][c]) for c in SHOWN_CLASSES],
+              [row for row in imaged if not row.get("shares_repeated")]),
+        table(["pLDA F1 (macro)", "pLDA F1 (3.2)", "pLDA accuracy", "error locality", "QP − unary F1, unit Θ",
+               "QP − unary accuracy, unit Θ", "best weight", "QP − unary F1, best", "QP − unary accuracy, best"],
+              crf_cells, imaged),
+        table(["superpixels with hits", "area in laser groups", "group purity"],
+              lambda row: [cell(row.get(k)) for k in LASER_KEYS], scanned)))
 
 
 def main():
