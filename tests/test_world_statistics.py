@@ -129,3 +129,13 @@ def test_leave_one_sequence_out_folds_and_frame_positions():
         sequence_folds(_Named(["00_000001", "00_000002"]))
     with pytest.raises(ValueError, match="SS_FFFFFF"):
         sequence_folds(_Named(["frame_a", "00_000002"]))
+
+
+def test_a_frame_without_ground_truth_keeps_only_its_laser_figures():
+    problem = _frame(seed=7, m=60)
+    problem.gt[:] = -1
+    record = frame_statistics(problem, weights=(1.0,))
+    assert np.isnan(record["plda_f1"]) and record["qp"] == {} and np.isnan(record["group_purity"])
+    assert record["laser_hits"] == pytest.approx(np.mean(problem.laser_hit))
+    row = population_row(Population("scans", "", [record]))
+    assert row["crf_unit"]["f1"]["n"] == 0 and row["laser_hits"]["n"] == 1

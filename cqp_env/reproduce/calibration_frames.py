@@ -16,6 +16,7 @@ class FramePositions:
 
     def __init__(self, source, positions):
         self.source, self.positions = source, [int(p) for p in positions]
+        self.provenance = getattr(source, "provenance", "simulated")  # which shipped models its frames get
         bad = [p for p in self.positions if not 0 <= p < len(source)]
         if bad:
             raise ValueError(f"{source.identity}: frame positions {bad} outside 0..{len(source) - 1}")
@@ -36,7 +37,8 @@ class FramePositions:
 
 def prepared_problems(source, cache_dir, plda_path=None, progress: bool = True) -> list:
     """Every frame of an opened `source` as a FrameProblem, prepared (or read) through the perception cache with
-    the pLDA at `plda_path` (default: the shipped one); one process, the machine is shared."""
+    the pLDA at `plda_path` (default: the shipped one for the source's provenance); one process, the machine is
+    shared."""
     from cqp_env.perception.cache import prepare_source  # noqa: PLC0415
 
     paths = prepare_source(source, Path(cache_dir) / "prepared", plda_path=plda_path, workers=1, progress=progress)

@@ -82,7 +82,7 @@ def prepare(frames, cache_dir, plda_path, progress=True):
             if labels is None:
                 raise ValueError(f"{spec}: frame {frame.name} has no pixel labels to score on")
             frame.problem, frame.pixels = plda_problem(problem), labels
-            frame.key = f"{problem.meta.get('source', subset.identity)}#{k}@{Path(str(plda_path)).name}"
+            frame.key = f"{subset.identity}#{k}#models={problem.meta.get('models_digest')}"
     return frames
 
 
@@ -166,9 +166,10 @@ def reproduce(out, real_specs, train_spec=None, cache_dir=None, grid=GRID, progr
         plda_path, folds = real_plda(train, cache_dir)
         provenance, names = f"fitted on every frame of {train_spec}", frame_names(train)
     else:
-        from cqp_env.perception.plda import REAL_PRETRAINED_PATH  # noqa: PLC0415
+        from cqp_env.perception.pipeline import model_sets  # noqa: PLC0415
 
-        plda_path, folds, provenance = REAL_PRETRAINED_PATH, {}, f"the shipped real pLDA ({REAL_PRETRAINED_PATH.name})"
+        plda_path, folds = None, {}  # each source's shipped model set: the real pLDA for real frames
+        provenance = f"the shipped real pLDA ({model_sets()['real']['pLDA'].relative_to(Path(__file__).parents[1])})"
     prepare(frames, cache_dir, plda_path, progress)
     train_frames = []
     for held, (model, positions) in folds.items():

@@ -78,16 +78,20 @@ def laser_statistics(problem) -> dict:
 
 def frame_statistics(problem, weights=GRID, laser: bool = True) -> dict:
     """One frame's figures: class shares, pLDA scores, error locality, QP's macro F1 and accuracy at every weight of
-    `weights` (1 always among them) and the unary's, and (`laser`) the laser statistics (NaN otherwise)."""
-    unary = problem.plda.argmax(1)
-    plda = frame_scores(problem, unary)
+    `weights` (1 always among them) and the unary's — NaN and no QP for a frame without ground truth — and
+    (`laser`) the laser statistics (NaN otherwise)."""
+    record = {"class_shares": [float("nan")] * N_CLASSES, **dict.fromkeys(PLDA_KEYS, float("nan")),
+              "error_locality": float("nan"), "qp": {}}  # what a frame without ground truth keeps
     known = problem.gt >= 0
-    shares = np.bincount(problem.gt[known], weights=problem.size[known], minlength=N_CLASSES) / problem.size[known].sum()
-    record = {"class_shares": shares.tolist(), **{k: plda[v] for k, v in PLDA_KEYS.items()},
-              "error_locality": error_locality(problem, unary), "qp": {}}
-    for weight in sorted(set(weights) | {1.0}):
-        qp = frame_scores(problem, qp_labels(problem, weight))
-        record["qp"][f"{weight:g}"] = {"f1": qp["macro_f1"], "accuracy": qp["accuracy"]}
+    if known.any():
+        unary = problem.plda.argmax(1)
+        plda = frame_scores(problem, unary)
+        shares = np.bincount(problem.gt[known], weights=problem.size[known], minlength=N_CLASSES) / problem.size[known].sum()
+        record.update({"class_shares": shares.tolist(), **{k: plda[v] for k, v in PLDA_KEYS.items()},
+                       "error_locality": error_locality(problem, unary)})
+        for weight in sorted(set(weights) | {1.0}):
+            qp = frame_scores(problem, qp_labels(problem, weight))
+            record["qp"][f"{weight:g}"] = {"f1": qp["macro_f1"], "accuracy": qp["accuracy"]}
     record.update(laser_statistics(problem) if laser else dict.fromkeys(LASER_KEYS, float("nan")))
     return record
 
@@ -101,15 +105,18 @@ def interval(values) -> dict:
 
 def crf_effect(records, weight: float) -> dict:
     """QP − unary per frame at `weight`: macro F1 and pixel (size-weighted superpixel) accuracy, over frames."""
-    key = f"{weight:g}"
-    return {"f1": interval([r["qp"][key]["f1"] - r["plda_f1"] for r in records]),
-            "accuracy": interval([r["qp"][key]["accuracy"] - r["plda_accuracy"] for r in records])}
+    key, scored = f"{weight:g}", [r for r in records if r["qp"]]
+    return {"f1": interval([r["qp"][key]["f1"] - r["plda_f1"] for r in scored]),
+            "accuracy": interval([r["qp"][key]["accuracy"] - r["plda_accuracy"] for r in scored])}
 
 
-def chosen_weight(records) -> float:
-    """The pairwise weight of the highest mean QP macro F1 over `records` (ties nearest unit Θ, grid.best_weight)."""
-    weights = records[0]["qp"].keys()
-    return best_weight({float(w): [r["qp"][w]["f1"] for r in records] for w in weights})
+def chosen_weight(records) -> float | None:
+    """The pairwise weight of the highest mean QP macro F1 over the records with ground truth (ties nearest unit Θ,
+    grid.best_weight); None when no record has any."""
+    scored = [r for r in records if r["qp"]]
+    if not scored:
+        return None
+    return best_weight({float(w): [r["qp"][w]["f1"] for r in scored] for w in scored[0]["qp"]})
 
 
 @dataclass(frozen=True)
@@ -130,6 +137,8 @@ def population_row(population: Population, weight: float | None = None) -> dict:
         raise ValueError(f"population {population.name!r}: no frames")
     searched = weight is None
     weight = chosen_weight(records) if searched else float(weight)
+    if weight is None:  # no frame with ground truth: the CRF's effect is undefined, shown at unit Θ as empty
+        weight = 1.0
     shares = np.array([r["class_shares"] for r in records])
     row = {"name": population.name, "about": population.about, "frames": len(records),
            "class_shares": {name: interval(shares[:, k]) for k, name in enumerate(CLASS_NAMES)},
