@@ -33,7 +33,7 @@ from pathlib import Path
 
 from cqp_env.reproduce.calibration_frames import FramePositions, fit_plda, prepared_problems, sequence_folds
 from cqp_env.reproduce.chapter3 import json_safe
-from cqp_env.reproduce.grid import GRID
+from cqp_env.reproduce.grid import GRID, weight_text
 from cqp_env.reproduce.world_statistics import LASER_KEYS, Population, frame_statistics, population_row
 from cqp_env.storage import write_text_atomic
 
@@ -119,11 +119,6 @@ def real_rows(args) -> list:
                                         "best weight from the training frames", test), weight=training["best_weight"])
         rows.append(row)
     return rows
-
-
-def weight_text(weight) -> str:
-    """A grid weight as the Chapter 3 docs write it: 2, 1, 1/2, …, 1/256."""
-    return f"{weight:g}" if weight >= 1 else f"1/{round(1 / weight)}"
 
 
 def cell(entry) -> str:

@@ -75,3 +75,11 @@ def test_real_needs_chapter_3_and_a_readable_source(tmp_path, capsys):
     assert "--chapter 3" in capsys.readouterr().err
     assert main(["reproduce", "--chapter", "3", "--real", "nosuch:x", "--out", str(tmp_path)]) == 2
     assert "unknown kind" in capsys.readouterr().err
+
+
+def test_without_train_only_the_unit_table_is_made_and_says_why(real_run):
+    out, _ = real_run
+    markdown = chapter3_real.reproduce(out / "untrained", [REAL], None, cache_dir=out / ".cache", progress=False)
+    table = json.loads((out / "untrained" / "chapter3-real" / "table_3_2.json").read_text())
+    assert table["searched"] == {} and "no --train" in table["searched_note"] and "no --train" in markdown
+    assert set(table["methods"]) == set(TABLE_METHODS) and "shipped" in table["pLDA"]

@@ -21,7 +21,7 @@ import numpy as np
 from cqp_env.metrics import scores
 from cqp_env.reproduce.calibration_frames import (FramePositions, fit_plda, frame_names, prepared_problems,
                                                   sequence_folds)
-from cqp_env.reproduce.grid import GRID, best_weight
+from cqp_env.reproduce.grid import GRID, best_weight, weight_text
 from cqp_env.reproduce.inference import PAIRWISE, TABLE_METHODS, WorldResults, frame_record, theta_for
 from cqp_env.reproduce.summary import macro_row
 from cqp_env.reproduce.thesis import thesis_entries
@@ -169,7 +169,8 @@ def reproduce(out, real_specs, train_spec=None, cache_dir=None, grid=GRID, progr
         from cqp_env.perception.pipeline import model_sets  # noqa: PLC0415
 
         plda_path, folds = None, {}  # each source's shipped model set: the real pLDA for real frames
-        provenance = f"the shipped real pLDA ({model_sets()['real']['pLDA'].relative_to(Path(__file__).parents[1])})"
+        provenance = ("the shipped model set of each source's provenance (real frames: "
+                      f"{model_sets()['real']['pLDA'].relative_to(Path(__file__).parents[1])})")
     prepare(frames, cache_dir, plda_path, progress)
     train_frames = []
     for held, (model, positions) in folds.items():
@@ -270,7 +271,7 @@ def real_markdown(table: dict) -> str:
                 continue
             row = rows[method]
             s = (stand or {}).get("methods", {}).get(method, {})
-            extra = f" {row['pairwise_weight']:g} |" if protocol == "searched" else ""
+            extra = f" {weight_text(row['pairwise_weight'])} |" if protocol == "searched" else ""
             lines.append(f"| {METHOD_NAMES[method]} | {row['frames']} | {macro_cells(row, TABLE_3_2[method])} | "
                          f"{cell(s.get('f1'), s.get('f1_interval'))} | {cell(s.get('f1_thesis'), s.get('f1_thesis_interval'))} |"
                          + extra)

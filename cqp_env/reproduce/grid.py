@@ -19,3 +19,8 @@ def best_weight(f1_by_weight: dict) -> float:
     top = max(means.values())
     tied = [w for w, mean in means.items() if mean >= top - 1e-12]
     return min(tied, key=lambda w: (abs(math.log(w)), -w))
+
+
+def weight_text(weight: float) -> str:
+    """A grid weight as the Chapter 3 docs write it: 2, 1, 1/2, …, 1/256."""
+    return f"{weight:g}" if weight >= 1 else f"1/{round(1 / weight)}"
