@@ -17,17 +17,15 @@ from pathlib import Path
 from tqdm.auto import tqdm
 
 from cqp_env.crf.compare import CURVE_SIZES, GENERAL_BUDGET
-from cqp_env.reproduce.chapter3.grid import GRID, best_weight
-from cqp_env.reproduce.chapter3.thesis import TABLE_3_2
-from cqp_env.reproduce.chapter3.inference import METHODS, PAIRWISE, TABLE_METHODS, Unit, run_units, theta_for
-from cqp_env.reproduce.chapter3.worlds import TEST_DRIVES, TRAINING_DRIVES, UNARIES, World
 from cqp_env.core.storage import write_text_atomic
 from cqp_env.online.source_problems import SourceProblems
-from cqp_env.reproduce.chapter3 import figures
 from cqp_env.reproduce.chapter3 import figures, tables
 from cqp_env.reproduce.chapter3.energy import frame_comparison, tiny_problems, tiny_study
+from cqp_env.reproduce.chapter3.grid import GRID, best_weight
+from cqp_env.reproduce.chapter3.inference import METHODS, PAIRWISE, TABLE_METHODS, Unit, run_units, theta_for
 from cqp_env.reproduce.chapter3.summary import class_rows, macro_row, metric_row, world_scores
-from cqp_env.reproduce.chapter3.worlds import world_frames
+from cqp_env.reproduce.chapter3.thesis import thesis_entries
+from cqp_env.reproduce.chapter3.worlds import TEST_DRIVES, TRAINING_DRIVES, UNARIES, World, world_frames
 
 ALL_METHODS = tuple(METHODS)  # the table's seven and `map`
 
@@ -128,8 +126,7 @@ def reproduce(out, config: Chapter3Config = FULL, cache_dir=None, progress: bool
     searched_rows = {m: dict(macro_row(searched_scores[m], seeds, drives), pairwise_weight=weight_of[m],
                              theta=theta_for(weight_of[m]).tolist()) for m in ALL_METHODS}
     for m in TABLE_METHODS:
-        methods_rows[m]["thesis"] = {k: v[0] for k, v in TABLE_3_2[m].items()}
-        methods_rows[m]["thesis_spread"] = {k: v[1] for k, v in TABLE_3_2[m].items()}
+        methods_rows[m].update(thesis_entries(m))
     methods_rows["unary"]["calibration_anchor"] = True
     world_seeds = sorted({w.seed for w in evaluation})
     table = {

@@ -9,6 +9,10 @@ from cqp_env.core.metrics import scores
 from cqp_env.reproduce.cells import MACRO, TABLE_CLASSES, interval_entry
 from cqp_env.reproduce.chapter3.inference import pooled_confusion
 
+# Table 3.2's row: the macro scores, Table 3.2's own F1 (docs/design.md "The two F1s") and overall pixel accuracy
+# beside the per-class binary accuracy the thesis's accuracy column is
+TABLE_3_2_KEYS = dict(MACRO, f1_thesis="macro_f1_thesis", pixel_accuracy="accuracy")
+
 
 def world_scores(records) -> dict:
     """Scores (metrics.scores) of a world's frames pooled."""
@@ -38,8 +42,9 @@ def metric_row(per_world: dict, keys: dict, run_seeds, drives) -> dict:
 
 
 def macro_row(per_world: dict, run_seeds, drives) -> dict:
-    """Table 3.2's row: macro precision, recall, per-class accuracy and F1 with intervals over worlds."""
-    return metric_row(per_world, MACRO, run_seeds, drives)
+    """Table 3.2's row: macro precision, recall, per-class accuracy, F1, f1_thesis and pixel accuracy with intervals
+    over worlds."""
+    return metric_row(per_world, TABLE_3_2_KEYS, run_seeds, drives)
 
 
 def class_rows(per_world: dict, run_seeds, drives) -> dict:
