@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from cqp_env.core.classes import N_CLASSES
-from cqp_env.core.metrics import confusion_matrix, mean_interval, scores
+from cqp_env.core.metrics import confusion_matrix, student_interval, scores
 
 TARGET = 0.593  # Table 3.2, unary (pLDA) F1
 STAND_INS = {  # the thesis's test drives and their simulated stand-ins (profile names)
@@ -75,7 +75,7 @@ def main():
         profile = STAND_INS[drive]
         per_world = [world_f1(model, profile, seed, args.frames, args.every, args.cache, args.resolution)
                      for seed in args.seeds]
-        f1, half = mean_interval(per_world)
+        f1, half = student_interval(per_world)
         rows[drive] = {"profile": profile, "plda_f1": f1, "plda_f1_interval": half, "per_world": per_world}
         flag = "" if abs(f1 - TARGET) <= 0.10 else "  (outside ± 0.10)"
         print(f"{drive:<6}{profile:<13}{f1:>9.3f} ± {half:.3f}   {' '.join(f'{v:.3f}' for v in per_world)}{flag}",

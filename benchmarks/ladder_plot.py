@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cqp_env.core.metrics import mean_interval
+from cqp_env.core.metrics import student_interval
 
 
 def rung_figures(folder: Path):
@@ -54,8 +54,8 @@ def main():
         recovery, headroom = rung_figures(folders[0])
         severities.append(float(severity))
         table.append({"scenario": folders[0].name, "severity": float(severity),
-                      "recovery": {k: mean_interval(v) for k, v in recovery.items()},
-                      "headroom": mean_interval(headroom) if headroom else None, "seeds": len(headroom)})
+                      "recovery": {k: student_interval(v) for k, v in recovery.items()},
+                      "headroom": student_interval(headroom) if headroom else None, "seeds": len(headroom)})
     figure, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
     if all(row["headroom"] for row in table):
         mean, half = np.array([row["headroom"] for row in table]).T

@@ -19,7 +19,7 @@ import numpy as np
 
 import learners
 from cqp_env.online.env import SegmentationStream
-from cqp_env.core.metrics import student_interval
+from cqp_env.core.metrics import format_interval, interval_label
 from cqp_env.runs.runner import run_episode, summarise
 from cqp_env.scenarios import load_scenario
 
@@ -70,30 +70,30 @@ class Comparison:
 
     def __str__(self) -> str:
         width = max([len("learner")] + [len(name) for name in self.learners]) + 2
-        head = f"{'learner':<{width}}" + "".join(f"{m:>20}" for m in METRICS) + f"{'resets':>8}"
+        head = f"{'learner':<{width}}" + "".join(f"{m:>22}" for m in METRICS) + f"{'resets':>8}"
         lines = [f"scenario {self.scenario}: switches at frames {self.switch_frames}, recovery over "
-                 f"{self.within} frames, {len(self.runs) // max(len(self.learners), 1)} seed(s)", head]
+                 f"{self.within} frames; {self.label()}", head]
         for name in self.learners:
-            cells = []
-            for metric in METRICS:
-                v = self.values(name, metric)
-                cells.append(f"{np.nanmean(v):.3f} ± {np.nanstd(v):.3f}" if metric != "loss"
-                             else f"{np.nanmean(v):.1f} ± {np.nanstd(v):.1f}")
-            lines.append(f"{name:<{width}}" + "".join(f"{c:>20}" for c in cells)
+            cells = [format_interval(self.values(name, m), digits=1 if m == "loss" else 3) for m in METRICS]
+            lines.append(f"{name:<{width}}" + "".join(f"{c:>22}" for c in cells)
                          + f"{np.mean(self.values(name, 'resets')):>8.1f}")
         return "\n".join(lines)
 
+    def label(self) -> str:
+        """What the cells hold: 'mean ± 95 % CI (t), n = 5 seeds' (or the values, below three seeds)."""
+        counts = sorted({len(self.values(name, "recovery")) for name in self.learners})
+        return interval_label(counts[0]) + " seeds" if len(counts) == 1 else \
+            f"mean ± 95 % CI (t) over n = {'/'.join(map(str, counts))} seeds"
 
     def markdown(self) -> str:
-        """The table in Markdown: mean ± 95 % t interval over seeds of recovery, accuracy and macro F1 (the
-        value alone for one seed), mean loss and resets."""
-        lines = ["| learner | recovery | accuracy | macro F1 | mean loss | resets |", "|---|---|---|---|---|---|"]
+        """The table in Markdown under a line saying what its cells hold: mean ± 95 % CI (t) over seeds of
+        recovery, accuracy, macro F1 and the loss (the values themselves below three seeds), mean resets."""
+        lines = [f"{self.scenario}: {self.label()}", "",
+                 "| learner | recovery | accuracy | macro F1 | mean loss | resets |", "|---|---|---|---|---|---|"]
         for name in self.learners:
-            cells = []
-            for metric in ("recovery", "accuracy", "macro_f1"):
-                mean, half = student_interval(self.values(name, metric))
-                cells.append(f"{mean:.3f}" if len(self.values(name, metric)) == 1 else f"{mean:.3f} ± {half:.3f}")
-            cells += [f"{np.nanmean(self.values(name, 'loss')):.1f}", f"{np.mean(self.values(name, 'resets')):.1f}"]
+            cells = [format_interval(self.values(name, metric)) for metric in ("recovery", "accuracy", "macro_f1")]
+            cells += [format_interval(self.values(name, "loss"), digits=1),
+                      f"{np.mean(self.values(name, 'resets')):.1f}"]
             lines.append(f"| {name} | " + " | ".join(cells) + " |")
         return "\n".join(lines)
 

@@ -70,11 +70,3 @@ def test_unlabelled_pixels_are_ignored_and_no_truth_gives_empty():
     assert frame_metrics(_problem(m, np.array([-1, -1]), np.array([1, 1])), np.array([0, 0])) == {}
     with pytest.raises(ValueError, match="labels must have shape"):
         frame_metrics(problem, np.array([1]))
-
-
-def test_mean_interval_closed_form():
-    from cqp_env.core.metrics import mean_interval
-
-    mean, half = mean_interval([1.0, 2.0, 3.0])  # sample std 1
-    assert mean == 2.0 and half == pytest.approx(1.96 / np.sqrt(3))
-    assert mean_interval([0.5]) == (0.5, 0.0)

@@ -89,6 +89,7 @@ def test_markdown_table_gives_the_t_interval_over_seeds_and_a_single_seed_alone(
             for s, r in enumerate([0.5, 0.7, 0.9])]
     runs.append({"learner": "b", "seed": 0, "recovery": 0.25, "accuracy": 0.5, "macro_f1": 0.3, "loss": 2.0, "resets": 0})
     table = Comparison("s", 5, [3], runs).markdown().splitlines()
-    half = scipy.stats.t.ppf(0.975, 2) * np.std([0.5, 0.7, 0.9], ddof=1) / np.sqrt(3)
-    assert table[2] == f"| a | 0.700 ± {half:.3f} | 0.600 ± 0.000 | 0.400 ± 0.000 | 3.0 | 1.0 |"
-    assert table[3] == "| b | 0.250 | 0.500 | 0.300 | 2.0 | 0.0 |"
+    low, high = scipy.stats.t.interval(0.95, 2, loc=0.7, scale=scipy.stats.sem([0.5, 0.7, 0.9]))
+    assert table[0] == "s: mean ± 95 % CI (t) over n = 1/3 seeds"
+    assert table[4] == f"| a | 0.700 ± {(high - low) / 2:.3f} | 0.600 ± 0.000 | 0.400 ± 0.000 | 3.0 ± 0.0 | 1.0 |"
+    assert table[5] == "| b | 0.250 | 0.500 | 0.300 | 2.0 | 0.0 |"

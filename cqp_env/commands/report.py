@@ -1,10 +1,10 @@
-"""`cqp-env report DIR`: learner × metric table (mean ± std over seeds) and the Figure 4.2/4.8/4.9 plots; with
+"""`cqp-env report DIR`: learner × metric table (mean ± 95 % CI (t) over seeds) and the Figure 4.2/4.8/4.9 plots; with
 oracle files (`cqp-env oracle`), headroom per segment, regret per learner and the cumulative-regret plot."""
 from __future__ import annotations
 
 from cqp_env.runs.report import write_report
 
-HELP = ("summarise finished runs: table (mean ± std over seeds, post-switch recovery) and plots; headroom and "
+HELP = ("summarise finished runs: table (mean ± 95 % CI (t) over seeds, post-switch recovery) and plots; headroom and "
         "regret where oracle files exist")
 
 

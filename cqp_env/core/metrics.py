@@ -93,19 +93,64 @@ def frame_metrics(problem, labels, pixel_labels=None) -> dict:
     return result
 
 
-def mean_interval(values) -> tuple[float, float]:
-    """Mean and half-width of a normal 95 % interval of the mean over seeds or worlds (0 for one value)."""
-    values = np.asarray(values, dtype=np.float64)
-    half = 1.96 * values.std(ddof=1) / np.sqrt(len(values)) if len(values) > 1 else 0.0
-    return float(values.mean()), float(half)
+MIN_INTERVAL_VALUES = 3  # below this many values a t interval says little: the values themselves are shown
+INTERVAL_NAME = "mean ± 95 % CI (t)"
 
 
 def student_interval(values) -> tuple[float, float]:
-    """Mean and half-width of Student's t 95 % interval of the mean (0 for one value): for a handful of worlds,
-    where the normal interval of `mean_interval` is too narrow (t₀.₉₇₅ = 2.78 at five worlds, not 1.96)."""
+    """Mean and half-width of Student's t 95 % interval of the mean (0 for one value): t with n − 1 degrees of
+    freedom, 2.78 at five worlds rather than the normal 1.96 (docs/design.md "Intervals")."""
     from scipy.stats import t  # noqa: PLC0415
 
     values = np.asarray(values, dtype=np.float64)
     n = len(values)
     half = t.ppf(0.975, n - 1) * values.std(ddof=1) / np.sqrt(n) if n > 1 else 0.0
     return float(values.mean()), float(half)
+
+
+def _finite(values) -> np.ndarray:
+    values = np.asarray(values, dtype=np.float64).ravel()
+    return values[np.isfinite(values)]
+
+
+def interval_label(n: int) -> str:
+    """What a cell of `format_interval` over n values holds: 'mean ± 95 % CI (t), n = 5', or 'values, n = 2'
+    below three values — for every table header, legend and printed line."""
+    return f"{INTERVAL_NAME}, n = {n}" if n >= MIN_INTERVAL_VALUES else f"values, n = {n}"
+
+
+def format_interval(values, digits: int = 3, signed: bool = False) -> str:
+    """The one way a figure over seeds, worlds or frames is printed (docs/design.md "Intervals"): the finite
+    values' mean ± the 95 % Student-t half-width, or below three values the values themselves ('0.700, 0.712');
+    '—' when none is finite. `signed` prints differences with their sign."""
+    values = _finite(values)
+    sign = "+" if signed else ""
+    if not len(values):
+        return "—"
+    if len(values) < MIN_INTERVAL_VALUES:
+        return ", ".join(f"{v:{sign}.{digits}f}" for v in values)
+    mean, half = student_interval(values)
+    return f"{mean:{sign}.{digits}f} ± {half:.{digits}f}"
+
+
+def labelled_interval(values, digits: int = 3, signed: bool = False) -> str:
+    """`format_interval` with its label: '0.733 ± 0.089 (mean ± 95 % CI (t), n = 5)'."""
+    return f"{format_interval(values, digits, signed)} ({interval_label(len(_finite(values)))})"
+
+
+def format_sd(values, digits: int = 3) -> str:
+    """A standard deviation where one is asked for, labelled: '0.733 (sd 0.007, n = 5)'."""
+    values = _finite(values)
+    if not len(values):
+        return "—"
+    sd = values.std(ddof=1) if len(values) > 1 else float("nan")
+    return f"{values.mean():.{digits}f} (sd {sd:.{digits}f}, n = {len(values)})"
+
+
+def format_mean_half(mean, half, digits: int = 3, signed: bool = False) -> str:
+    """A stored (mean, half-width) pair as `format_interval` prints it; '—' for an undefined mean. Result files
+    keep the pair, not the values, so this is how their tables print it beside an `interval_label` header."""
+    if mean is None or not np.isfinite(mean):
+        return "—"
+    sign = "+" if signed else ""
+    return f"{mean:{sign}.{digits}f} ± {half:.{digits}f}"

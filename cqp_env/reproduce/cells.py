@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from cqp_env.core.classes import CLASS_NAMES, UNKNOWN
-from cqp_env.core.metrics import student_interval
+from cqp_env.core.metrics import format_mean_half, student_interval
 
 MACRO = {"precision": "macro_precision", "recall": "macro_recall", "accuracy": "macro_accuracy", "f1": "macro_f1"}
 TABLE_CLASSES = tuple(name for k, name in enumerate(CLASS_NAMES) if k != UNKNOWN)
@@ -18,5 +18,5 @@ def interval_entry(values) -> tuple:
 
 
 def cell(mean, half) -> str:
-    """'0.612 ± 0.030', or '—' for an undefined mean."""
-    return "—" if mean is None else f"{mean:.3f} ± {half:.3f}"
+    """'0.612 ± 0.030' (a stored mean and 95 % t half-width, as `format_interval` prints them), or '—'."""
+    return format_mean_half(mean, half)

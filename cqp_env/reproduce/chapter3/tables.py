@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cqp_env.core.metrics import student_interval
+from cqp_env.core.metrics import format_mean_half, interval_label, student_interval
 from cqp_env.reproduce.chapter3.inference import TABLE_METHODS
 from cqp_env.reproduce.cells import MACRO, TABLE_CLASSES, cell
 from cqp_env.reproduce.chapter3.thesis import METHOD_NAMES, TABLE_3_2, TABLE_3_3, TABLE_3_3_ORDER
@@ -37,7 +37,7 @@ def verdict(differences: dict) -> str:
             continue
         state = "beats" if mean - half > 0 else "is behind" if mean + half < 0 else "is level with"
         words.append(f"{a.upper()} {state} {b.upper() if b != 'unary' else 'the unaries'} in F1 "
-                     f"({mean:+.3f} ± {half:.3f})")
+                     f"({format_mean_half(mean, half, signed=True)}, mean ± 95 % CI (t) over worlds)")
     return "; ".join(words) + "."
 
 
@@ -57,10 +57,10 @@ def agreement(methods: dict) -> str:
 
 
 def table_3_2_markdown(table: dict) -> str:
-    """Both protocols as Markdown, ours ± 95 % over worlds, the thesis's value in brackets."""
+    """Both protocols as Markdown, ours as mean ± 95 % CI (t) over worlds, the thesis's value in brackets."""
     lines = [f"Unaries: {table['unaries']}. Pairwise: contrast-sensitive (Eq. 3.5). Run seeds {table['seeds']}, "
              f"evaluation worlds {table['world_seeds']} of the stand-ins of drives {', '.join(table['drives'])}; "
-             f"{table['frames_per_world']} frames per world; mean ± Student-t 95 % interval over worlds "
+             f"{table['frames_per_world']} frames per world; {interval_label(len(table['seeds']))} worlds "
              "(each world: the mean over drives of the macro scores of its pooled frames). "
              "Thesis (KITTI, Table 3.2) in brackets.", "",
              "**methods** — unit Θ for every method (the thesis's protocol)", "",
@@ -96,7 +96,7 @@ def table_3_3(rows: dict, searched_rows: dict) -> dict:
 
 
 def table_3_3_markdown(table: dict, protocol: str = "methods") -> str:
-    """Per class, HOP and CQP side by side, ours ± 95 % over worlds, the thesis's in brackets."""
+    """Per class, HOP and CQP side by side, ours as mean ± 95 % CI (t) over worlds, the thesis's in brackets."""
     head = " | ".join(f"{k} HOP | {k} CQP" for k in MACRO)
     lines = [f"| class | {head} |", "|---|" + "---|" * (2 * len(MACRO))]
     for name, entry in table["classes"].items():
@@ -133,7 +133,7 @@ def energy_markdown(energy: dict) -> str:
         lines.append(f"| {weight} | {a['unary']:.3f} | {a['cqp']:.3f} | {a['map']:.3f} | {a['exact']:.3f} | "
                      f"{s['cqp_better']:.0%} | {s['cqp_worse']:.0%} | {s['cqp_objective_ratio']:.3f} | "
                      f"{s['map_is_exact']:.0%} |")
-    lines += ["", "**Evaluation frames** (the frames of Table 3.2; F1 and accuracy ± 95 % over worlds):", "",
+    lines += ["", "**Evaluation frames** (the frames of Table 3.2; F1 and accuracy, mean ± 95 % CI (t) over worlds):", "",
               "| protocol | pairwise weight | CQP F1 | MAP F1 | CQP accuracy | MAP accuracy | frames where MAP objective ≥ CQP's | "
               "MAP objective gain |", "|---|---|---|---|---|---|---|---|"]
     for row in energy["frames"]:

@@ -17,6 +17,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from cqp_env.core.metrics import interval_label
 from cqp_env.oracle import OracleBudget
 from cqp_env.reproduce.chapter4 import items
 from cqp_env.reproduce.chapter4.runs import Runs, cut_scenario, env_options, read_oracles, read_runs
@@ -221,7 +222,7 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
         worlds = {s.name: [base + 10 * k + i for k in seeds] for i, s in enumerate(spec.segments)}
         frames = {s.name: s.frames for s in spec.segments}
         return (f"Scenario {spec.name} ({frames} frames), evaluation worlds {worlds} (run seeds {seeds}), B = "
-                f"{spec.env.B}{extra}; mean ± Student-t 95 % over worlds"
+                f"{spec.env.B}{extra}; {interval_label(len(seeds))} worlds"
                 + ("; thesis (KITTI) in brackets." if thesis else "."))
 
     drive_runs = {d: {loss: {r: get(("drive", d, r, loss)) for r in ("fixed", "online")} for loss in losses}

@@ -1,12 +1,13 @@
 """The leaderboard beyond the thesis: every learner on the switch scenarios under each loss — recovery (mean
 accuracy over the frames after each switch), final accuracy (mean over the stream's last frames) and regret
-to the hindsight oracle (Σ over frames of oracle − learner accuracy), mean and 95 % t interval over worlds —
+to the hindsight oracle (Σ over frames of oracle − learner accuracy), mean ± 95 % CI (t) over worlds —
 and the plain sentence that says who won, by how much, against the oracle's headroom."""
 from __future__ import annotations
 
 import numpy as np
 
 from cqp_env.runs.report import frame_regret
+from cqp_env.core.metrics import format_interval, interval_label
 from cqp_env.reproduce.cells import cell, interval_entry
 
 
@@ -78,7 +79,9 @@ def leaderboard_markdown(board: dict, about: str) -> str:
     parts = [about]
     for scenario, entry in board.items():
         losses = list(entry["losses"])
-        parts.append(f"### {scenario} (oracle headroom after the switch {cell(*entry['headroom'])})")
+        worlds = len(next(iter(entry["losses"][losses[0]].values()))["recovery_per_seed"])
+        parts.append(f"### {scenario} (oracle headroom after the switch {cell(*entry['headroom'])}; every cell "
+                     f"{interval_label(worlds)} worlds)")
         lines = ["| learner | " + " | ".join(f"{h} ({loss})" for loss in losses
                                              for h in ("recovery", "final accuracy", "regret")) + " |",
                  "|---|" + "---|" * (3 * len(losses))]
@@ -86,7 +89,7 @@ def leaderboard_markdown(board: dict, about: str) -> str:
             cells = []
             for loss in losses:
                 r = entry["losses"][loss].get(learner)
-                cells += ["—"] * 3 if r is None else [cell(r[k], r[f"{k}_interval"])
+                cells += ["—"] * 3 if r is None else [format_interval(r[f"{k}_per_seed"])
                                                       for k in ("recovery", "final_accuracy", "regret")]
             lines.append(f"| {learner} | " + " | ".join(cells) + " |")
         parts.append("\n".join(lines))

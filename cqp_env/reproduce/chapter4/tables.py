@@ -1,12 +1,13 @@
-"""Chapter 4's items as Markdown: ours ± the 95 % interval over worlds, the thesis's value in brackets, the
+"""Chapter 4's items as Markdown: ours as mean ± 95 % CI (t) over worlds, the thesis's value in brackets, the
 oracle row, and each item's sentence on agreement."""
 from __future__ import annotations
 
+from cqp_env.core.metrics import format_mean_half
 from cqp_env.reproduce.cells import MACRO, cell
 
 
 def _gain(entry) -> str:
-    return "—" if entry["difference"] is None else f"{entry['difference']:+.3f} ± {entry['interval']:.3f}"
+    return "—" if entry["difference"] is None else format_mean_half(entry["difference"], entry["interval"], signed=True)
 
 
 def table_4_2_markdown(table: dict, about: str) -> str:
