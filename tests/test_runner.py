@@ -106,9 +106,9 @@ def test_report_table_and_plots(tmp_path):
         assert f"]({name})" in (folder / "report.md").read_text()
     assert not (folder / "theta_frozen.png").exists()  # a frozen Θ has nothing to plot
     frozen = [json.loads((folder / f"frozen__seed{s}.json").read_text())["accuracy"] for s in (0, 1)]
-    half = scipy.stats.t.ppf(0.975, 1) * np.std(frozen, ddof=1) / np.sqrt(2)  # the 95 % t interval of 2 seeds
-    assert f"{np.mean(frozen):.4f} ± {half:.4f}" in text.split("| frozen |")[1].split("\n")[0]
-    assert "## tiny (mean over 2 seeds, ± the 95 % t interval over seeds)" in text
+    row = text.split("| frozen |")[1].split("\n")[0]  # below three seeds: the values themselves
+    assert ", ".join(f"{v:.4f}" for v in frozen) in row and "±" not in row
+    assert "## tiny (values, n = 2 seeds)" in text
 
 
 def test_a_single_seed_table_has_no_interval(tmp_path):
@@ -116,15 +116,16 @@ def test_a_single_seed_table_has_no_interval(tmp_path):
     summary = run_one(scenario, "frozen", 0, tmp_path / "out", progress=False)
     text = write_report(tmp_path / "out")
     row = text.split("| frozen |")[1].split("\n")[0]
-    assert "±" not in row and f"{summary['accuracy']:.4f}" in row and "## tiny (one seed)" in text
+    assert "±" not in row and f"{summary['accuracy']:.4f}" in row and "## tiny (values, n = 1 seeds)" in text
 
 
 def test_a_learner_keeps_its_colour_whatever_else_is_plotted():
     from cqp_env.runs.report import learner_colours
 
     alone = learner_colours(["adagrad"])
-    crowded = learner_colours(["frozen", "sgd", "adagrad", "adagrad:lr=0.1 [B=3]"])
+    crowded = learner_colours(["frozen", "partial", "sgd", "adagrad", "adagrad:lr=0.1 [B=3]"])
     assert alone["adagrad"] == crowded["adagrad"] and crowded["frozen"] != crowded["adagrad"]
+    assert len({crowded[k] for k in ("frozen", "partial", "adagrad")}) == 3
     assert learner_colours(["adagrad:lr=0.1 [B=3]"]) == {"adagrad:lr=0.1 [B=3]": crowded["adagrad:lr=0.1 [B=3]"]}
 
 

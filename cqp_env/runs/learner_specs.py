@@ -46,3 +46,15 @@ def tuned_specs(loss: str, path=LEARNERS_PATH) -> dict:
     if not entry or entry["digest"] != resolve_loss(loss).digest:
         return {}
     return {learner: row["spec"] for learner, row in entry["learners"].items()}
+
+
+def short_labels(specs) -> dict:
+    """{spec: a short label for tables and legends}: a plain name stays; a spec `cqp-env tune-learners` chose
+    (under any loss of the file) is 'name (tuned)', any other spec with hyperparameters 'name (custom)'. Specs
+    that would share a label keep their full text. The full spec stays in the results' JSON."""
+    tuned = {row["spec"] for entry in read_learner_specs().get("losses", {}).values()
+             for row in entry["learners"].values()}
+    short = {spec: spec if ":" not in spec else
+             f"{spec.split(':')[0]} ({'tuned' if spec in tuned else 'custom'})" for spec in specs}
+    taken = [label for label in short.values()]
+    return {spec: label if taken.count(label) == 1 else spec for spec, label in short.items()}

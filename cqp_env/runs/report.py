@@ -1,4 +1,4 @@
-"""Reports of finished runs: a learner × metric table (mean ± 95 % t interval over seeds) and the thesis's plots —
+"""Reports of finished runs: a learner × metric table (mean ± 95 % CI (t) over seeds) and the thesis's plots —
 per-frame accuracy (Figure 4.2), Θ over time with switches marked (Figure 4.8) and the first frames
 after a switch (Figure 4.9). Where `cqp-env oracle` files lie beside the runs: headroom per segment
 (oracle − frozen accuracy), each learner's regret to the oracle (oracle − learner accuracy, per frame,
@@ -18,13 +18,13 @@ import numpy as np
 
 import learners
 from cqp_env.core.classes import CLASS_NAMES, N_CLASSES
-from cqp_env.core.metrics import student_interval
+from cqp_env.core.metrics import MIN_INTERVAL_VALUES, format_interval, interval_label, student_interval
+from cqp_env.runs.learner_specs import short_labels
 from cqp_env.runs.runner import learner_slug, read_csv
 from cqp_env.core.storage import atomic_open, write_text_atomic
 
 ORACLE_PREFIX = "oracle__"  # oracle files (cqp-env oracle) lie beside the runs: <scenario>/oracle[__k=v]__seed<k>.json
-UNARY_COLUMNS = [f"theta_{i}" for i in range(N_CLASSES)]
-ON_DIAG_COLUMNS = [f"theta_{N_CLASSES + i}" for i in range(N_CLASSES)]
+THETA_COLUMNS = [f"theta_{i}" for i in range(3 * N_CLASSES)]
 
 
 def collect(results_dir) -> dict:
@@ -39,11 +39,25 @@ def collect(results_dir) -> dict:
         except json.JSONDecodeError as error:
             raise ValueError(f"{path}: not a run summary ({error})") from None
         frames = read_csv(path.with_suffix(".csv"))
-        results[summary["scenario"]][run_label(summary)].append((summary, frames))
-    for learners in results.values():
-        for runs in learners.values():
+        results[summary["scenario"]][summary["learner"], json.dumps(summary.get("env_overrides") or {})].append(
+            (summary, frames))
+    labels = short_labels({learner for by_learner in results.values() for learner, _ in by_learner})
+    ranked = {}
+    for scenario, by_learner in results.items():
+        for runs in by_learner.values():
             runs.sort(key=lambda run: run[0]["seed"])
-    return results
+        rows = {labels[learner] + _overrides_label(json.loads(overrides)): runs
+                for (learner, overrides), runs in by_learner.items()}
+        ranked[scenario] = dict(sorted(rows.items(), key=lambda row: -_rank_value(row[1])))
+    return ranked
+
+
+def _rank_value(runs) -> float:
+    """What a report ranks learners by: mean recovery over seeds where the scenario has a switch, else mean
+    accuracy (the demo's closing sentence ranks by the same)."""
+    key = "recovery" if runs[0][0].get("switch_frames") else "accuracy"
+    values = [run[0].get(key, np.nan) for run in runs]
+    return float(np.nanmean(values)) if np.any(np.isfinite(values)) else -np.inf
 
 
 def collect_oracles(results_dir) -> dict:
@@ -63,21 +77,34 @@ def _oracle_key(record) -> tuple:
     return int(record["seed"]), json.dumps(record.get("env_overrides") or {}, sort_keys=True)
 
 
+# Okabe & Ito's colour-blind-safe palette (black kept for switches); a learner keeps its colour in every plot
+OKABE_ITO = ("#E69F00", "#56B4E9", "#009E73", "#F0E442", "#0072B2", "#D55E00", "#CC79A7", "#999999")
+# the thesis's three baselines in three colours no colour-blind reader confuses: frozen blue, partial orange
+FIXED_COLOURS = {"frozen": "#0072B2", "partial": "#E69F00", "adagrad": "#009E73", "adagrad-reset": "#D55E00"}
+
+
 def learner_colours(labels) -> dict:
-    """One colour per learner label, the same in every plot of every report: a registered learner's plain
-    name keeps its place in `learners.available()`, any other label (hyperparameters, env overrides) takes a
-    colour from a hash of its text."""
-    from matplotlib import colormaps  # noqa: PLC0415
-
-    palette = colormaps["tab20"].colors
-    names = learners.available()
-    return {label: palette[names.index(label) % len(palette)] if label in names
-            else palette[zlib.crc32(label.encode()) % len(palette)] for label in labels}
+    """One colour per learner label, the same in every plot of every report: frozen, partial, adagrad and
+    adagrad-reset have their own, any other label (hyperparameters, env overrides) takes one of the other
+    Okabe–Ito colours from a hash of its text."""
+    others = [c for c in OKABE_ITO if c not in FIXED_COLOURS.values()]
+    return {label: FIXED_COLOURS.get(label) or others[zlib.crc32(label.encode()) % len(others)] for label in labels}
 
 
-def run_label(summary) -> str:
-    """A run's row in the tables: its learner spec, plus any env options the run overrode."""
-    return summary["learner"] + _overrides_label(summary.get("env_overrides"))
+COLUMN_GLOSS = {
+    "accuracy": "share of pixels (superpixels by size) labelled right, over the stream's frames",
+    "macro_precision": "mean over the six classes other than unknown of each class's precision",
+    "macro_recall": "the same of recall",
+    "macro_accuracy": "the same of each class's binary accuracy (one class against the rest; true negatives "
+                      "count, so it sits above accuracy)",
+    "macro_f1": "the same of F1",
+    "recovery": "mean accuracy over the recovery frames after each switch",
+    "accuracy_referenced": "accuracy on superpixels with a reference label",
+    "accuracy_unreferenced": "accuracy on superpixels without one",
+}
+HEADROOM_GLOSS = ("frozen: accuracy of Θ = 1; oracle: of the best fixed Θ fitted from the segment's ground truth; "
+                  "headroom: oracle − frozen; loss oracle: of the Θ a local fit of the scenario's own loss reaches "
+                  "from Θ = 1 (what a learner following the loss could reach)")
 
 
 def _overrides_label(overrides) -> str:
@@ -85,24 +112,21 @@ def _overrides_label(overrides) -> str:
 
 
 def _mean_interval(values) -> str:
-    """'mean ± half-width of the 95 % t interval over seeds', or the plain value of a single seed."""
-    values = np.asarray(values, dtype=np.float64)
-    values = values[np.isfinite(values)]
-    if not len(values):
-        return "n/a"
-    mean, half = student_interval(values)
-    return f"{mean:.4f}" if len(values) == 1 else f"{mean:.4f} ± {half:.4f}"
+    return format_interval(values, digits=4)
 
 
 def _over_seeds(counts) -> str:
-    """'seed k' / 'mean over N seeds' for titles and table captions."""
+    """What a table's cells or a plot's curves hold over seeds: 'mean ± 95 % CI (t), n = 3 seeds', 'values,
+    n = 2 seeds', or, when learners differ, the counts."""
     counts = sorted(set(counts))
-    return "one seed" if counts == [1] else f"mean over {'/'.join(map(str, counts))} seeds"
+    if len(counts) == 1:
+        return interval_label(counts[0]) + " seeds"
+    return f"mean ± 95 % CI (t) over n = {'/'.join(map(str, counts))} seeds (the values where n < {MIN_INTERVAL_VALUES})"
 
 
 def summary_table(learners: dict, metrics) -> str:
-    """Markdown table: one row per learner, each metric's mean over seeds ± its 95 % t interval (the value
-    alone for one seed)."""
+    """Markdown table: one row per learner, each metric's mean over seeds ± its 95 % CI (t) (the values
+    themselves below three seeds)."""
     header = "| learner | seeds | " + " | ".join(metrics) + " |"
     lines = [header, "|" + "---|" * (len(metrics) + 2)]
     for learner, runs in learners.items():
@@ -113,7 +137,8 @@ def summary_table(learners: dict, metrics) -> str:
 
 def comparison_table(results_dir, baseline: str, adaptive: str,
                      metrics=("macro_precision", "macro_recall", "macro_accuracy", "macro_f1")) -> str:
-    """Table 4.2 layout: one row per scenario, each metric as 'baseline / adaptive' (means over seeds)."""
+    """Table 4.2 layout: one row per scenario, each metric as 'baseline / adaptive' (mean ± 95 % CI (t) over
+    seeds, the values below three seeds)."""
     lines = ["| scenario | " + " | ".join(f"{m} ({baseline} / {adaptive})" for m in metrics) + " |",
              "|" + "---|" * (len(metrics) + 1)]
     for scenario, learners in sorted(collect(results_dir).items()):
@@ -122,7 +147,7 @@ def comparison_table(results_dir, baseline: str, adaptive: str,
             pair = []
             for learner in (baseline, adaptive):
                 values = [run[0].get(metric, np.nan) for run in learners.get(learner, [])]
-                pair.append(f"{np.nanmean(values):.4f}" if np.any(np.isfinite(values)) else "n/a")
+                pair.append(_mean_interval(values))
             cells.append(" / ".join(pair))
         lines.append(f"| {scenario} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
@@ -130,7 +155,7 @@ def comparison_table(results_dir, baseline: str, adaptive: str,
 
 def headroom_table(oracles: dict) -> str:
     """Markdown table: per segment, the accuracy of Θ = 1, the oracle and the loss oracle, and the headroom
-    oracle − frozen (mean ± 95 % t interval over the oracle files' seeds)."""
+    oracle − frozen (mean ± 95 % CI (t) over the oracle files' seeds, the values below three)."""
     rows = defaultdict(list)
     for (_, overrides), oracle in sorted(oracles.items()):
         for segment in oracle["segments"]:
@@ -163,7 +188,8 @@ def _regrets(runs, oracles) -> list:
 
 def regret_table(learners: dict, oracles: dict) -> str:
     """Markdown table: each learner's regret to the oracle summed over each segment's frames and over the
-    whole stream (mean ± 95 % t interval over the seeds with an oracle file); "" when no run has one."""
+    whole stream (mean ± 95 % CI (t) over the seeds with an oracle file, the values below three); "" when no
+    run has one."""
     names = [s["name"] for s in next(iter(oracles.values()))["segments"]]
     lines = ["| learner | seeds | " + " | ".join(names) + " | total |", "|" + "---|" * (len(names) + 3)]
     for learner, runs in learners.items():
@@ -174,73 +200,115 @@ def regret_table(learners: dict, oracles: dict) -> str:
     return "\n".join(lines) if len(lines) > 2 else ""
 
 
-def plot_regret(learners: dict, oracles: dict, switches, path):
-    """Cumulative regret to the oracle over frames (mean over seeds), one line per learner."""
+def _seed_curves(ax, frames, curves, label, colour):
+    """The mean over seeds of per-frame curves with the 95 % t band of the seeds around it, or, below three
+    seeds, each seed's curve itself (docs/design.md "Intervals")."""
+    curves = np.vstack(curves)
+    if len(curves) < MIN_INTERVAL_VALUES:
+        for k, curve in enumerate(curves):
+            ax.plot(frames, curve, label=label if k == 0 else None, linewidth=1, color=colour,
+                    linestyle=("-", ":")[k % 2])
+        return
+    with np.errstate(invalid="ignore"):
+        pairs = [student_interval(c[np.isfinite(c)]) if np.isfinite(c).sum() > 1 else (np.nan, np.nan)
+                 for c in curves.T]
+    mean, half = (np.array(v) for v in zip(*pairs))
+    ax.plot(frames, mean, label=label, linewidth=1.2, color=colour)
+    ax.fill_between(frames, mean - half, mean + half, color=colour, alpha=0.15, linewidth=0)
+
+
+def plot_regret(learners: dict, oracles: dict, switches, path, colours=None, segments=None):
+    """Cumulative regret to the oracle over frames (mean over seeds ± the seeds' 95 % t band), one line per
+    learner."""
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    colours = learner_colours(learners)
+    colours = colours or learner_colours(learners)
     fig, ax = plt.subplots(figsize=(11, 4))
     for learner, runs in learners.items():
         paired = _regrets(runs, oracles)
         if paired:
             frames = paired[0][0][1]["frame"]
             curves = [np.cumsum(np.nan_to_num(r)) for (_, f), r in paired if np.array_equal(f["frame"], frames)]
-            ax.plot(frames, np.mean(curves, axis=0), label=learner, linewidth=1.2, color=colours[learner])
-    _mark_switches(ax, switches)
-    ax.set_xlabel("frame")
+            _seed_curves(ax, frames, curves, learner, colours[learner])
+    _frame_axis(ax, switches, segments)
     ax.set_ylabel("Σ (oracle − learner accuracy)")
-    ax.set_title(f"Cumulative regret to the hindsight oracle ({_over_seeds(len(r) for r in learners.values())})",
-                 fontsize=10)
+    ax.set_title("Cumulative regret to the hindsight oracle "
+                 f"({_over_seeds(len(_regrets(r, oracles)) for r in learners.values())})", fontsize=10)
     _save_plot(fig, ax, path)
 
 
-def _mean_over_seeds(runs, column):
+def _seed_columns(runs, column):
+    """The frames and each seed's values of a column (the seeds whose frames match the first seed's)."""
     frames = runs[0][1]["frame"]
-    stacked = np.vstack([run[1][column] for run in runs if np.array_equal(run[1]["frame"], frames)])
-    return frames, np.nanmean(stacked, axis=0) if np.isfinite(stacked).any() else stacked[0]
+    return frames, [run[1][column] for run in runs if np.array_equal(run[1]["frame"], frames)]
 
 
-def plot_accuracy(learners: dict, switches, path):
+def plot_accuracy(learners: dict, switches, path, colours=None, segments=None):
     """Figure 4.2: overall accuracy per frame, and on superpixels with / without reference labels."""
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
     panels = (("accuracy", "overall"), ("accuracy_referenced", "with reference labels"),
               ("accuracy_unreferenced", "without reference labels"))
-    colours = learner_colours(learners)
-    fig, axes = plt.subplots(len(panels), 1, figsize=(11, 8), sharex=True)
+    colours = colours or learner_colours(learners)
+    fig, axes = plt.subplots(len(panels), 1, figsize=(11, 8.5), sharex=True)
     for ax, (column, title) in zip(axes, panels):
         for learner, runs in learners.items():
             if column in runs[0][1]:
-                frames, values = _mean_over_seeds(runs, column)
-                ax.plot(frames, values, label=learner, linewidth=1, color=colours[learner])
-        _mark_switches(ax, switches)
+                _seed_curves(ax, *_seed_columns(runs, column), learner, colours[learner])
+        _frame_axis(ax, switches, segments if ax is axes[0] else None)
+        ax.set_ylim(0, 1.02)  # the seeds' band may reach past what an accuracy can be
         ax.set_ylabel("accuracy")
         ax.set_title(f"Per-frame accuracy, {title} ({_over_seeds(len(r) for r in learners.values())})", fontsize=10)
     axes[-1].set_xlabel("frame")
     _save_plot(fig, axes[0], path)
 
 
-def plot_theta(learner: str, runs, switches, path):
-    """Figure 4.8: unary and on-diagonal pairwise weights of Θ over time (first seed), switches marked."""
+THETA_PANELS = (("unary", slice(0, N_CLASSES)), ("on-diagonal pairwise", slice(N_CLASSES, 2 * N_CLASSES)),
+                ("off-diagonal pairwise", slice(2 * N_CLASSES, 3 * N_CLASSES)))
+
+
+def plot_theta(learner: str, runs, switches, path, segments=None):
+    """Figure 4.8: all 21 weights of Θ over time (first seed) in three panels, switches marked, and the frame
+    from which a `partial` learner is frozen and every reset of the learner's state."""
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    frames = runs[0][1]["frame"]
-    fig, axes = plt.subplots(2, 1, figsize=(11, 6), sharex=True)
-    for ax, columns, title in ((axes[0], UNARY_COLUMNS, "unary"), (axes[1], ON_DIAG_COLUMNS, "on-diagonal pairwise")):
-        for name, column in zip(CLASS_NAMES, columns):
-            ax.plot(frames, runs[0][1][column], label=name, linewidth=1)
-        _mark_switches(ax, switches)
+    frames, columns = runs[0][1]["frame"], runs[0][1]
+    fig, axes = plt.subplots(len(THETA_PANELS), 1, figsize=(11, 8.5), sharex=True)
+    for ax, (title, part) in zip(axes, THETA_PANELS):
+        for k, name in enumerate(CLASS_NAMES):
+            ax.plot(frames, columns[f"theta_{part.start + k}"], label=name, linewidth=1, color=CLASS_COLOURS[k])
+        _frame_axis(ax, switches, segments if ax is axes[0] else None)
+        _mark_learner_events(ax, learner, frames, columns, switches)
         ax.set_ylabel("θ")
-        ax.set_title(f"{learner}: {title} parameters (seed {runs[0][0]['seed']})", fontsize=10)
-    axes[1].set_xlabel("frame")
+        ax.set_title(f"{learner}: {title} weights θ[{part.start}..{part.stop - 1}] (seed {runs[0][0]['seed']})",
+                     fontsize=10)
+    axes[-1].set_xlabel("frame")
     _save_plot(fig, axes[0], path, legend_size=7)
 
 
-def plot_recovery(learners: dict, switches, recovery_frames, path):
-    """Figure 4.9: accuracy over the first frames after each switch (mean over switches and seeds)."""
+# Okabe–Ito again, black for `unknown`, so the seven classes of a Θ plot stay apart for colour-blind readers
+CLASS_COLOURS = ("#CC79A7", "#E69F00", "#009E73", "#D55E00", "#56B4E9", "#0072B2", "#000000")
+
+
+def _mark_learner_events(ax, learner, frames, columns, switches):
+    """A `partial` learner's freeze (its first switch) and each reset of the learner's state, as dotted lines."""
+    if learner.split(":")[0] == "partial" and switches:
+        ax.axvline(switches[0], color="#999999", linestyle=":", linewidth=2)
+        ax.annotate("Θ frozen from here", (switches[0], 0.5), xycoords=("data", "axes fraction"),
+                    xytext=(4, 0), textcoords="offset points", fontsize=8, color="#555555")
+    if "learner_resets" in columns:
+        for frame in frames[1:][np.diff(columns["learner_resets"]) > 0]:
+            ax.axvline(frame, color="#999999", linestyle=":", linewidth=0.8)
+            ax.annotate("reset", (frame, 0.02), xycoords=("data", "axes fraction"), xytext=(2, 0),
+                        textcoords="offset points", fontsize=7, color="#555555")
+
+
+def plot_recovery(learners: dict, switches, recovery_frames, path, colours=None):
+    """Figure 4.9: accuracy over the first frames after a switch, averaged over every switch and seed (each
+    (seed, switch) pair one curve), with the 95 % t band over those curves."""
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    colours = learner_colours(learners)
+    colours = colours or learner_colours(learners)
     fig, ax = plt.subplots(figsize=(8, 4))
     offsets = np.arange(recovery_frames)
     for learner, runs in learners.items():
@@ -251,12 +319,22 @@ def plot_recovery(learners: dict, switches, recovery_frames, path):
                 chosen = (frames["frame"] >= start) & (frames["frame"] < start + recovery_frames)
                 curve[(frames["frame"][chosen] - start).astype(int)] = frames["accuracy"][chosen]
                 curves.append(curve)
-        ax.plot(offsets, np.nanmean(curves, axis=0), label=learner, linewidth=1.2, color=colours[learner])
+        _seed_curves(ax, offsets, curves, learner, colours[learner])
+    ax.xaxis.set_major_locator(_integer_ticks())
     ax.set_xlabel("frames after the switch")
     ax.set_ylabel("accuracy")
-    ax.set_title(f"First {recovery_frames} frames after a switch ({_over_seeds(len(r) for r in learners.values())})",
+    counts = sorted({len(r) for r in learners.values()})
+    ax.set_title(f"First {recovery_frames} frames after a switch: each curve over {len(switches)} switch(es) × "
+                 f"{'/'.join(map(str, counts))} seed(s); "
+                 f"{interval_label(len(switches) * counts[0]) if len(counts) == 1 else 'mean ± 95 % CI (t)'}",
                  fontsize=10)
     _save_plot(fig, ax, path)
+
+
+def _integer_ticks():
+    from matplotlib.ticker import MaxNLocator  # noqa: PLC0415
+
+    return MaxNLocator(integer=True)
 
 
 def _save_plot(fig, legend_axes, path, legend_size=8):
@@ -271,12 +349,27 @@ def _save_plot(fig, legend_axes, path, legend_size=8):
     plt.close(fig)
 
 
-def _mark_switches(ax, switches):
-    """A dashed line labelled "switch" at the first frame of every segment after the first."""
+def segment_spans(frames) -> list:
+    """[(name, first frame, last frame)] of a run's segments, in stream order, from its per-frame columns."""
+    names, index = frames["segment"], frames["frame"]
+    starts = [0] + [k for k in range(1, len(names)) if names[k] != names[k - 1]]
+    ends = starts[1:] + [len(names)]
+    return [(str(names[a]), int(index[a]), int(index[b - 1])) for a, b in zip(starts, ends)]
+
+
+def _frame_axis(ax, switches, segments=None):
+    """Integer frame ticks, a dashed black line at every switch, and, when given, each segment's name over
+    its stretch of frames."""
+    ax.xaxis.set_major_locator(_integer_ticks())
     for k, start in enumerate(switches):
         ax.axvline(start, color="k", linestyle="--", linewidth=0.8)
-        ax.annotate("switch" if len(switches) == 1 else f"switch {k + 1}", (start, 1),
-                    xycoords=("data", "axes fraction"), xytext=(3, -12), textcoords="offset points", fontsize=8)
+        ax.annotate("switch" if len(switches) == 1 else f"switch {k + 1}", (start, 0.0),
+                    xycoords=("data", "axes fraction"), xytext=(3, 3), textcoords="offset points", fontsize=8)
+    if segments:
+        top = ax.secondary_xaxis("top")
+        top.set_xticks([(first + last) / 2 for _, first, last in segments],
+                       labels=[f"segment {name}" for name, _, _ in segments], fontsize=8, style="italic")
+        top.tick_params(length=0)
 
 
 def write_report(results_dir, metrics=None) -> str:
@@ -287,7 +380,9 @@ def write_report(results_dir, metrics=None) -> str:
     results_dir = Path(results_dir)
     sections = []
     oracles = collect_oracles(results_dir)
-    for scenario, learners in sorted(collect(results_dir).items()):
+    results = collect(results_dir)
+    colours = learner_colours(sorted({label for learners in results.values() for label in learners}))
+    for scenario, learners in sorted(results.items()):
         first = next(iter(learners.values()))[0][0]
         switches, recovery = first["switch_frames"], first["recovery_frames"]
         chosen = list(metrics or ["accuracy", "macro_precision", "macro_recall", "macro_accuracy", "macro_f1"]
@@ -300,26 +395,33 @@ def write_report(results_dir, metrics=None) -> str:
                  if switches else "no switch in this scenario"]
         if stand_ins:
             notes.append("KITTI drives absent, simulated stand-ins used: " + "; ".join(stand_ins))
+        shortened = [f"{label.split(' [')[0]} = `{runs[0][0]['learner']}`" for label, runs in learners.items()
+                     if not label.startswith(runs[0][0]["learner"])]
+        if shortened:
+            notes.append("learner specs (also in each run's JSON): " + "; ".join(dict.fromkeys(shortened)))
+        notes.append("rows ranked by " + ("recovery" if switches else "accuracy") + "; " + "; ".join(
+            f"{m}: {COLUMN_GLOSS[m]}" for m in chosen if m in COLUMN_GLOSS))
         plots = ["accuracy.png"]
-        plot_accuracy(learners, switches, folder / "accuracy.png")
+        segments = segment_spans(next(iter(learners.values()))[0][1])
+        plot_accuracy(learners, switches, folder / "accuracy.png", colours, segments)
         for learner, runs in learners.items():
-            if any(np.ptp(runs[0][1][c]) > 0 for c in UNARY_COLUMNS + ON_DIAG_COLUMNS):
+            if any(np.ptp(runs[0][1][c]) > 0 for c in THETA_COLUMNS if c in runs[0][1]):
                 name = f"theta_{learner_slug(learner)}.png"
-                plot_theta(learner, runs, switches, folder / name)
+                plot_theta(learner, runs, switches, folder / name, segments)
                 plots.append(name)
         if switches:
-            plot_recovery(learners, switches, recovery, folder / "recovery.png")
+            plot_recovery(learners, switches, recovery, folder / "recovery.png", colours)
             plots.append("recovery.png")
-        caption = f"{_over_seeds(len(r) for r in learners.values())}" + (
-            "" if all(len(r) == 1 for r in learners.values()) else ", ± the 95 % t interval over seeds")
+        caption = _over_seeds(len(r) for r in learners.values())
         section = f"## {scenario} ({caption})\n\n{table}\n\n" + "\n".join(f"- {n}" for n in notes) + "\n"
         if oracles.get(scenario):
             section += ("\n### Headroom: the hindsight oracle (best fixed Θ from ground truth, chosen on the frames "
-                        "it is scored on), accuracy\n\n" + headroom_table(oracles[scenario]) + "\n")
+                        "it is scored on), accuracy, " + _over_seeds([len(oracles[scenario])]) + "\n\n- " + HEADROOM_GLOSS + "\n\n" + headroom_table(oracles[scenario]) + "\n")
             regret = regret_table(learners, oracles[scenario])
             if regret:
-                section += "\n### Regret to the oracle: Σ over frames of (oracle − learner accuracy)\n\n" + regret + "\n"
-                plot_regret(learners, oracles[scenario], switches, folder / "regret.png")
+                section += ("\n### Regret to the oracle: Σ over frames of (oracle − learner accuracy), "
+                            + _over_seeds(len(_regrets(r, oracles[scenario])) for r in learners.values()) + "\n\n") + regret + "\n"
+                plot_regret(learners, oracles[scenario], switches, folder / "regret.png", colours, segments)
                 plots.append("regret.png")
         write_text_atomic(folder / "report.md", section + "\n" + "\n".join(f"![{p}]({p})" for p in plots) + "\n")
         sections.append(section)
