@@ -245,7 +245,7 @@ def scenario_oracles(scenario, seed=0, env_options=None, cache_dir=None, budget=
     for k, segment in enumerate(spec.segments):
         indices = range(first, first + segment.frames)
         first += segment.frames
-        with tqdm(total=segment.frames + budget.ticks(segment.frames), desc=f"{spec.name} {segment.name} s{seed}",
+        with tqdm(total=segment.frames + budget.ticks(segment.frames), desc=f"oracle {spec.name}: segment {segment.name}, world {stream.world_seeds[k]}",
                   unit="step", disable=not progress, dynamic_ncols=True) as bar:
             problems, truth = [], []
             for index in indices:

@@ -23,6 +23,7 @@ def configure(parser):
 def run(args) -> int:
     import yaml  # noqa: PLC0415
 
+    from cqp_env.runs.learner_specs import short_labels  # noqa: PLC0415
     from cqp_env.runs.report import write_report  # noqa: PLC0415
     from cqp_env.runs.runner import prepare_scenarios, sweep, sweep_tasks, write_text_atomic  # noqa: PLC0415
     from cqp_env.scenarios import derived_mapping  # noqa: PLC0415
@@ -37,18 +38,57 @@ def run(args) -> int:
         segment["frames"] = args.frames
     mapping["env"] = {**mapping.get("env", {}), "B": 5}
     scenario = write_text_atomic(out / f"demo_{source.stem}.yaml", yaml.safe_dump(mapping, sort_keys=False))
-    print(f"demo: {source.name} with {args.frames} frames per segment -> {scenario}")
+    print(f"demo: {source.name} with {args.frames} frames per segment, run seed 0 (illustrative worlds "
+          f"{', '.join(str(s['seed']) for s in mapping['segments'])}) -> {scenario}")
+    stage(1, "prepare", "no perception: random CRF problems" if problems
+          else "simulated frames → CRF problems (cached under OUT/.cache; a second run skips this)")
     if not problems:
         prepare_scenarios([scenario], out)
     tasks = sweep_tasks([scenario], None, None, out)
+    stage(2, "learners", f"{len(tasks)} learners through the stream, {args.workers} at a time: "
+          + ", ".join(short_labels([t.learner for t in tasks]).values()))
     sweep(tasks, workers=args.workers)
+    stage(3, "oracle", "the hindsight oracle: the best fixed Θ of each segment, fitted from its ground truth"
+          if args.oracle else "skipped (--no-oracle)")
     oracle = _oracle(scenario, out) if args.oracle else None
+    stage(4, "summary", "")
     print(write_report(out))
-    folder = out / mapping["name"]
-    print(f"results: {folder}/ (a CSV per frame and a JSON summary per learner); "
-          f"report: {folder / 'report.md'} with accuracy.png, theta_*.png and recovery.png")
     print(closing_sentence(tasks, oracle))
+    folder = out / mapping["name"]
+    print("\nwritten:")
+    for name, what in written_files(folder, scenario):
+        print(f"  {name}  {what}")
+    print(f"\nnext: {NEXT}")
     return 0
+
+
+NEXT = ("over evaluation worlds with an interval: `cqp-env sweep scenarios/problems_drive_0093_to_0071.yaml "
+        "--worlds evaluation --seeds 0 1 2 3 4 --out results/eval` then `cqp-env report results/eval`; write a "
+        "policy: docs/learners.md; every option: `cqp-env COMMAND --help`")
+
+WHAT = {"accuracy.png": "per-frame accuracy of every learner (overall, with and without reference labels)",
+        "recovery.png": "accuracy over the first frames after the switch",
+        "regret.png": "cumulative regret to the hindsight oracle over frames",
+        "report.md": "the tables above with the plots"}
+
+
+def stage(number: int, name: str, what: str):
+    """A heading for one of the demo's four stages."""
+    print(f"\n== {number}/4 {name}" + (f": {what}" if what else "") + " ==", flush=True)
+
+
+def written_files(folder: Path, scenario: Path) -> list:
+    """(path, what it shows) of every file the demo wrote, in the order a reader opens them."""
+    rows = [(str(scenario), "the scenario the demo ran (its frames per segment)")]
+    rows += [(str(folder / name), what) for name, what in WHAT.items() if (folder / name).exists()]
+    for path in sorted(folder.glob("theta_*.png")):
+        rows.append((str(path), f"all 21 weights of Θ over frames ({path.stem[6:]})"))
+    for path in sorted(folder.glob("oracle__*.json")):
+        rows.append((str(path), "the oracle's fitted Θ, accuracies per segment and per frame"))
+    csvs = sorted(folder.glob("*__seed*.csv"))
+    if csvs:
+        rows.append((f"{folder}/<learner>__seed0.csv, .json", f"per frame and summary of each run ({len(csvs)} runs)"))
+    return rows
 
 
 DEMO_ORACLE = {"steps": 100, "restarts": 1}  # a third of the default budget: about a minute on the demo's frames
@@ -75,9 +115,12 @@ def closing_sentence(tasks, oracle) -> str:
 
     from cqp_env.reproduce.chapter4.leaderboard import headroom, winner_sentence  # noqa: PLC0415
 
+    from cqp_env.runs.learner_specs import short_labels  # noqa: PLC0415
+
+    labels = short_labels([task.learner for task in tasks])
     recovery = {}
     for task in tasks:
-        recovery.setdefault(task.learner, []).append(json.loads(task.summary_path.read_text())["recovery"])
+        recovery.setdefault(labels[task.learner], []).append(json.loads(task.summary_path.read_text())["recovery"])
     means = {learner: sum(values) / len(values) for learner, values in recovery.items()}
     return winner_sentence(means, None if oracle is None else headroom([oracle])[0], "In this demo")
 

@@ -124,7 +124,7 @@ def prepare_source(spec, out_dir, frames: int | None = None, settings: Perceptio
             stale.unlink(missing_ok=True)
     paths = [frame_path(directory, i) for i in range(total)]
     missing = [i for i, path in enumerate(paths) if cached_problem(path, i, settings.hash) is None]
-    bar = tqdm(total=total, initial=total - len(missing), desc=f"prepare {directory.name}", unit="frame",
+    bar = tqdm(total=total, initial=total - len(missing), desc=f"prepare {spec}", unit="frame",
                disable=not progress or not missing)  # no bar for frames already cached
     initargs = (spec, settings.to_dict(), plda_path, fcn_path, 1 if workers > 1 else 0)
     if workers == 1 or len(missing) <= 1:
