@@ -3,14 +3,21 @@
 ### Description
 The control task of DACBench's SGD benchmark on the online learning of Θ (Algorithm 6). Each step the
 base learner (ADAGRAD by default) proposes ΔΘ from the env's observation, the agent answers with a
-log-scale multiplier a and the env applies Θ ← Θ + 10**a · ΔΘ. The base learner's own state (e.g.
+normalised action a ∈ [−1, 1], mapped to a log10 step multiplier ℓ(a), and the env applies
+Θ ← Θ + 10**ℓ(a) · ΔΘ. The base learner's own state (e.g.
 ADAGRAD's accumulator) is updated from the gradients as usual and never sees a: the agent controls the
 step size, not its direction.
 
 ### Action space
-`Box(log_range[0], log_range[1], (1,), float32)`, default [−3, 1]: a = log10 of the multiplier, so a = 0
-is the base learner unchanged. Finite actions outside the box are clipped to it; non-finite ones raise
-ValueError.
+`Box(-1, 1, (1,), float32)`, the normalised box RL libraries expect (their checkers warn on any other).
+The action maps to the log10 multiplier piecewise linearly through 0, with `log_range = (low, high)`,
+low < 0 < high (default (−3, 1)):
+
+    ℓ(a) = −low · a  for a ≤ 0,   ℓ(a) = high · a  for a ≥ 0,
+
+so a = −1 is a step 10**low times the base learner's (1/1000 by default), a = 0 the base learner
+unchanged and a = 1 a step 10**high times it (×10). `env.log_multiplier(a)` gives ℓ(a). Finite actions
+outside the box are clipped to it; non-finite ones raise ValueError.
 
 ### Observation space
 `Box((9,), float32)`, entries in the order of `OBSERVATION_KEYS`:
@@ -56,6 +63,8 @@ steps; never truncated.
 >>> obs.shape
 (9,)
 >>> obs, reward, terminated, truncated, info = env.step([0.0])  # a = 0: the base learner's own step
+>>> env.log_multiplier(-1.0), env.log_multiplier(0.5)
+(-3.0, 0.5)
 """
 from __future__ import annotations
 
@@ -82,7 +91,7 @@ class LearningRateControl(gym.Wrapper, gym.utils.RecordConstructorArgs):
         gym.utils.RecordConstructorArgs.__init__(self, learner=learner, log_range=log_range, reward=reward,
                                                  trend_decay=trend_decay)  # lets env.spec remake the wrapper
         super().__init__(env)
-        low, high = _log_range(log_range)
+        self.log_range = _log_range(log_range)
         if reward not in REWARDS:
             raise ValueError(f"LearningRateControl: reward must be one of {REWARDS}, got {reward!r}")
         if not 0.0 <= trend_decay < 1.0:
@@ -90,7 +99,7 @@ class LearningRateControl(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.learner = learners.make_from_spec(learner) if isinstance(learner, str) else copy.deepcopy(learner)
         self.reward = reward
         self.trend_decay = float(trend_decay)
-        self.action_space = spaces.Box(low, high, (1,), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self.observation_space = spaces.Box(_LOW, _HIGH, dtype=np.float32)
 
     def reset(self, *, seed=None, options=None):
@@ -103,13 +112,18 @@ class LearningRateControl(gym.Wrapper, gym.utils.RecordConstructorArgs):
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.shape != (1,) or not np.isfinite(a[0]):
             raise ValueError(f"LearningRateControl: action must be one finite log10 multiplier, got {action!r}")
-        a = np.clip(a[0], self.action_space.low[0], self.action_space.high[0])
-        delta = 10.0 ** a * self.learner.step(self._obs)
+        delta = 10.0 ** self.log_multiplier(a[0]) * self.learner.step(self._obs)
         obs, reward, terminated, truncated, info = self.env.step(delta)
         self._steps += 1
         if self.reward == "accuracy":
             reward = info.get("accuracy", 0.0)
         return self._observe(obs), float(reward), terminated, truncated, info
+
+    def log_multiplier(self, action) -> float:
+        """ℓ(a): the log10 step multiplier of a normalised action (clipped to [−1, 1]); see the module docstring."""
+        a = float(np.clip(action, -1.0, 1.0))
+        low, high = self.log_range
+        return -low * a if a <= 0 else high * a
 
     def _observe(self, obs) -> np.ndarray:
         """The compact observation vector of the env's observation; updates the loss average."""
@@ -128,6 +142,6 @@ def _log_range(log_range) -> tuple[float, float]:
         low, high = (float(v) for v in log_range)
     except (TypeError, ValueError):
         low = high = float("nan")
-    if not (np.isfinite(low) and np.isfinite(high) and low < high):
-        raise ValueError(f"LearningRateControl: log_range must be two finite numbers low < high, got {log_range!r}")
+    if not (np.isfinite(low) and np.isfinite(high) and low < 0 < high):
+        raise ValueError(f"LearningRateControl: log_range must be two finite numbers low < 0 < high, got {log_range!r}")
     return low, high

@@ -67,8 +67,37 @@ def test_learning_rate_control_passes_check_env():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         warnings.filterwarnings("ignore", message=".*different from the unwrapped version")  # it is a wrapper
-        warnings.filterwarnings("ignore", message=".*symmetric and normalized space")  # a = log10 multiplier
         check_env(control())
+
+
+def test_stable_baselines3_checker_is_quiet_on_learning_rate_control():
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3_check_env(control(), warn=True)
+
+
+def test_normalised_action_maps_to_the_log_multiplier_through_zero():
+    env = control(log_range=(-2.0, 0.5))
+    assert env.action_space.low[0] == -1 and env.action_space.high[0] == 1
+    assert [env.log_multiplier(a) for a in (-1.0, -0.5, 0.0, 0.5, 1.0, 7.0)] == [-2.0, -1.0, 0.0, 0.25, 0.5, 0.5]
+
+
+def _diverging(mode):
+    env = gym.make(ENV_ID, scenario=short_scenario(), max_delta=1e6, theta_limit=1e300, on_divergence=mode)
+    env.reset(seed=0)
+    with np.errstate(over="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return env.step(np.full(21, 1e5))  # exp(Θ) of the regulariser overflows
+
+
+def test_divergence_raises_by_default_and_ends_the_episode_with_the_penalty_when_asked():
+    with pytest.raises(FloatingPointError, match="not finite"):
+        _diverging("raise")
+    obs, reward, terminated, truncated, info = _diverging("end")
+    assert terminated and not truncated and reward == -1000.0 and info["diverged"]
+    assert np.isfinite(obs["loss"]).all() and not obs["grad"].any()
 
 
 def test_action_scales_the_base_learners_step():
@@ -78,7 +107,7 @@ def test_action_scales_the_base_learners_step():
     obs, _ = raw.reset(seed=3)
     base = learners.make("adagrad", lr=0.05)
     base.reset(obs["theta"])
-    for action, multiplier in ((-1.0, 0.1), (5.0, 10.0)):  # 5 lies outside [-3, 1]: clipped to 1
+    for action, multiplier in ((-1 / 3, 0.1), (5.0, 10.0)):  # ℓ(−1/3) = −1; 5 lies outside [-1, 1]: clipped to 1
         delta = multiplier * base.step(obs)
         env.step(np.array([action], dtype=np.float32))
         obs, *_ = raw.step(delta)
@@ -123,6 +152,7 @@ def test_wrapper_docstring_example_runs():
 
 @pytest.mark.parametrize("options, message", [({"reward": "f1"}, "reward must be one of"),
                                                ({"log_range": (1, -3)}, "log_range must be two finite numbers"),
+                                               ({"log_range": (0.5, 1)}, "low < 0 < high"),
                                                ({"log_range": 2}, "log_range must be two finite numbers"),
                                                ({"trend_decay": 1.0}, r"trend_decay must lie in \[0, 1\)")])
 def test_learning_rate_control_rejects_bad_arguments(options, message):
@@ -137,7 +167,7 @@ def test_vector_envs_of_learning_rate_control_match_single_ones(vector):
         obs, _ = envs.reset(seed=[5, 6])
         singles = [control() for _ in range(2)]
         single_obs = [env.reset(seed=s)[0] for env, s in zip(singles, (5, 6))]
-        actions = np.random.default_rng(0).uniform(-3, 1, (6, 2, 1)).astype(np.float32)
+        actions = np.random.default_rng(0).uniform(-1, 1, (6, 2, 1)).astype(np.float32)
         for step_actions in actions:
             np.testing.assert_array_equal(obs, np.stack(single_obs))
             obs, rewards, *_ = envs.step(step_actions)

@@ -48,6 +48,12 @@ Minus the loss on the served frame after the update (one extra forward solve per
 Terminated after the window of the second-to-last frame, when the last frame has been segmented; never
 truncated. An episode with N frames takes Σ_{w<N−1} min(B, w+1) steps.
 
+Divergence: when the loss or its gradient is not finite (Θ, or the solver, has diverged), the env raises
+FloatingPointError by default (`on_divergence="raise"`). With `on_divergence="end"` the step instead ends the
+episode (terminated), with reward −`divergence_penalty` (default 1000, larger than any loss of a sane Θ on
+the shipped scenarios), `info["diverged"] = True`, and the last finite observation with a zero gradient — as
+DACBench's SGD benchmark ends an episode, so an RL agent that drives Θ there learns not to.
+
 ### Info
 Every step: `frame` (stream index served), `segment`, `window_frame` (w), `action_clipped`,
 `theta_clipped`. After a window (and at reset, for frame 0): `segmented` = True, `eval_frame`,
@@ -62,7 +68,8 @@ gymnasium's `check_env` requires two runs with the same seed and actions to give
 `gymnasium.make("cqp_env/SegmentationStream-v0", scenario=PATH_OR_MAPPING, B=..., gradient="autodiff"|"fd",
 iterations=..., pairwise="constant"|"contrast", loss="thesis"|"thesis-per-step"|"tuned"|PATH,
 loss_weights={...}, eval_every=...,
-max_delta=..., theta_limit=..., reward="after"|"before", cache_dir=..., record_timing=False)`; unset options come from the scenario's `env:` block.
+max_delta=..., theta_limit=..., reward="after"|"before", on_divergence="raise"|"end", divergence_penalty=1000,
+cache_dir=..., record_timing=False)`; unset options come from the scenario's `env:` block.
 A learner that needs the frame itself reads `env.unwrapped.current_problem` (the FrameProblem served,
 with its superpixel map, groups and reference labels), `env.unwrapped.current_frame` (its image and scan,
 loaded on access; None for random problems) and `env.unwrapped.current_stream_frame` (segment, flags).
@@ -86,6 +93,10 @@ from cqp_env.scenarios import EnvOptionError, EnvOptions, load_scenario
 from cqp_env.online.scenario_frames import ScenarioStream
 
 BIG = float(np.finfo(np.float32).max)
+
+
+class Diverged(FloatingPointError):
+    """The loss or its gradient is not finite: Θ or the solver has diverged."""
 
 
 class SegmentationStream(gym.Env):
@@ -189,9 +200,25 @@ class SegmentationStream(gym.Env):
         action_clipped, theta_clipped = bool(np.any(clipped != action)), bool(np.any(bounded != theta))
         self.theta = bounded
 
+        try:
+            return self._advance(action_clipped, theta_clipped)
+        except Diverged as error:
+            if self.options.on_divergence == "raise":
+                raise
+            self._done = True
+            info = self._step_info(action_clipped=action_clipped, theta_clipped=theta_clipped, reward_time=0.0)
+            info.update(diverged=True, divergence=str(error))
+            obs = self._observation(self._last_obs_frame, self._served_loss, np.zeros(N_THETA))
+            return obs, -float(self.options.divergence_penalty), True, False, self._public(info)
+
+    def _advance(self, action_clipped, theta_clipped):
+        """The rest of a step once Θ is updated: the reward's loss, segmenting after a window, the next frame."""
         start = time.perf_counter()
         if self.options.reward == "after":
             loss_after = self._loss(self.current_stream_frame.problem)
+            if not np.isfinite(loss_after) and self.options.on_divergence == "end":
+                raise Diverged(f"loss not finite on frame {self.current_stream_frame.index} at "
+                               f"theta={self.theta.tolist()}")
         else:
             loss_after = self._served_loss
         reward_time = time.perf_counter() - start
@@ -233,7 +260,7 @@ class SegmentationStream(gym.Env):
         self._grad_time = time.perf_counter() - start
         grad = np.asarray(grad, dtype=np.float64)
         if not (np.isfinite(loss) and np.all(np.isfinite(grad))):
-            raise FloatingPointError(f"loss or gradient not finite on frame {frame.index} at theta={self.theta.tolist()}")
+            raise Diverged(f"loss or gradient not finite on frame {frame.index} at theta={self.theta.tolist()}")
         self._last_obs_frame, self._served_loss = frame, float(loss)
         return self._observation(frame, loss, grad)
 

@@ -18,6 +18,7 @@ from pathlib import Path
 from cqp_env.perception.cache import load_prepared
 from cqp_env.perception.pipeline import PIPELINE_VERSION, PerceptionSettings, model_paths, models_digest
 from cqp_env.online.scenario_frames import ScenarioStream
+from cqp_env.scenarios.model import KEY_NEUTRAL_DEFAULTS
 
 
 def run_key(env, learner, seed: int) -> dict:
@@ -30,7 +31,8 @@ def run_key(env, learner, seed: int) -> dict:
         "segments": segments,
         "recovery_frames": scenario.recovery_frames,
         "metrics": list(scenario.metrics),
-        "env": _plain(dataclasses.asdict(env.options)),
+        "env": _plain({k: v for k, v in dataclasses.asdict(env.options).items()
+                       if KEY_NEUTRAL_DEFAULTS.get(k, object()) != v}),
         "loss": repr(env.loss_weights),
         "learner": repr(learner),
         "seed": int(seed),

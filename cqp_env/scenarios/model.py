@@ -43,6 +43,8 @@ class EnvOptions:
     max_delta: float = 1.0
     theta_limit: float = 100.0
     reward: str = "after"      # "after": −loss after the update (one forward solve); "before": −obs loss (free)
+    on_divergence: str = "raise"    # "raise": FloatingPointError; "end": terminate with −divergence_penalty
+    divergence_penalty: float = 1000.0
 
     def __post_init__(self):
         for name, choices in ENV_CHOICES.items():
@@ -52,7 +54,7 @@ class EnvOptions:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
                 raise EnvOptionError(name, "must be an integer ≥ 1", value)
-        for name in ("max_delta", "theta_limit"):
+        for name in ("max_delta", "theta_limit", "divergence_penalty"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not math.isfinite(value) \
                     or value <= 0:
@@ -63,7 +65,10 @@ class EnvOptions:
             raise EnvOptionError("loss_weights", "must be a mapping of LossWeights fields", self.loss_weights)
 
 
-ENV_CHOICES = {"gradient": ("autodiff", "fd"), "pairwise": ("constant", "contrast"), "reward": ("after", "before")}
+ENV_CHOICES = {"gradient": ("autodiff", "fd"), "pairwise": ("constant", "contrast"), "reward": ("after", "before"),
+               "on_divergence": ("raise", "end")}
+# options a run's key leaves out at their defaults, so results written before they existed are still reused
+KEY_NEUTRAL_DEFAULTS = {"on_divergence": "raise", "divergence_penalty": 1000.0}
 
 
 @dataclass(frozen=True)
