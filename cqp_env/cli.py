@@ -6,6 +6,7 @@ import os
 import signal
 import sys
 import warnings
+from importlib import metadata
 
 from cqp_env.commands import (compare, demo, oracle, prepare, report, reproduce, run, sweep, synth, train,
                               train_fcn, tune_learners, tune_loss)
@@ -31,13 +32,23 @@ COMMANDS = {
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="cqp-env", description=__doc__.split("\n")[0])
+    """The parser of every command; options are matched whole (no prefixes: `--learner` is not `--learners`)."""
+    parser = argparse.ArgumentParser(prog="cqp-env", description=__doc__.split("\n")[0], allow_abbrev=False)
+    parser.add_argument("--version", action="version", version=f"%(prog)s {installed_version()}")
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, module in COMMANDS.items():
-        sub = subparsers.add_parser(name, help=module.HELP, description=module.HELP)
+        sub = subparsers.add_parser(name, help=module.HELP, description=module.HELP, allow_abbrev=False)
         module.configure(sub)
         sub.set_defaults(_run=module.run)
     return parser
+
+
+def installed_version() -> str:
+    """The installed distribution's version (pyproject.toml's), or a note when cqp-env runs uninstalled."""
+    try:
+        return metadata.version("cqp-env")
+    except metadata.PackageNotFoundError:
+        return "(not installed: run from a source folder)"
 
 
 def main(argv=None) -> int:

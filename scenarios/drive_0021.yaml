@@ -1,5 +1,5 @@
 # Single-drive scenario for the thesis's test drive 0021 (Table 4.2): a short residential drive. Reads the KITTI raw drive from
-# the KITTI root ($CQP_ENV_KITTI or --kitti, default data/kitti/ of the repository) when present, else its
+# the KITTI root ($CQP_ENV_KITTI or --kitti, default data/kitti/ under the working directory) when present, else its
 # simulated stand-in (recorded in the results).
 name: drive_0021
 description: drive_0021, a short residential drive

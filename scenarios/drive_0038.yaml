@@ -1,5 +1,5 @@
 # Single-drive scenario for the thesis's test drive 0038 (Table 4.2): a residential street. Reads the KITTI raw drive from
-# the KITTI root ($CQP_ENV_KITTI or --kitti, default data/kitti/ of the repository) when present, else its
+# the KITTI root ($CQP_ENV_KITTI or --kitti, default data/kitti/ under the working directory) when present, else its
 # simulated stand-in (recorded in the results).
 name: drive_0038
 description: drive_0038, a residential street

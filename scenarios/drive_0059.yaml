@@ -1,5 +1,5 @@
 # Single-drive scenario for the thesis's test drive 0059 (Table 3.2, Chapter 3): a city drive. Reads the KITTI raw drive from
-# the KITTI root ($CQP_ENV_KITTI or --kitti, default data/kitti/ of the repository) when present, else its
+# the KITTI root ($CQP_ENV_KITTI or --kitti, default data/kitti/ under the working directory) when present, else its
 # simulated stand-in (recorded in the results).
 name: drive_0059
 description: drive_0059, a city drive (Chapter 3)

@@ -1,6 +1,6 @@
 # The thesis's switch (§4.4, Figures 4.8/4.9): drive_0093 (mainly vehicles) then drive_0071 (a pedestrian
 # zone, other lighting, another day) as one stream. KITTI raw drives are found under the KITTI root
-# ($CQP_ENV_KITTI or --kitti, default data/kitti/ of the repository) as <date>/<date>_drive_<id>_sync;
+# ($CQP_ENV_KITTI or --kitti, default data/kitti/ under the working directory) as <date>/<date>_drive_<id>_sync;
 # without them each segment runs on its simulated stand-in, with a warning recorded in results.
 name: drive_0093_to_0071
 description: vehicle-dense urban drive, then a pedestrian zone (abrupt switch)

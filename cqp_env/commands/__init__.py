@@ -25,7 +25,7 @@ def add_kitti_option(parser):
     """`--kitti ROOT`: where `kitti:<date>_drive_<id>` drives are found (the CLI exports it as $CQP_ENV_KITTI)."""
     parser.add_argument("--kitti", metavar="ROOT",
                         help="KITTI raw root holding <date>/<date>_drive_<id>_sync "
-                             "(default: $CQP_ENV_KITTI, else data/kitti/ of the repository)")
+                             "(default: $CQP_ENV_KITTI, else data/kitti/ under the working directory)")
 
 
 def add_worlds_option(parser):

@@ -6,8 +6,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from cqp_env.scenarios import SHIPPED_DIR
+
 HELP = "run the drive_0093 -> drive_0071 switch on simulated stand-ins and print the report"
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+SCENARIOS = SHIPPED_DIR
 
 
 def configure(parser):

@@ -57,7 +57,9 @@ __all__ = ["DEFAULT_LEARNERS", "ENV_CHOICES", "RANGE_RUN_SEEDS", "RANGE_SEGMENTS
 SEGMENT_KEYS = {"name", "source", "stand_in", "problems", "frames", "seed", "join"}
 TOP_KEYS = {"name", "description", "segments", "env", "learners", "seeds", "metrics", "recovery_frames", "worlds"}
 DEFAULT_LEARNERS = ("frozen", "adagrad", "adagrad-reset")
-SHIPPED_DIR = Path(__file__).resolve().parents[2] / "scenarios"  # the scenarios a name alone finds
+# The scenarios a name alone finds, inside the package: in the repository `shipped` is a link to the top-level
+# scenarios/ (the one copy), and the wheel's build copies that folder in as package data (pyproject.toml).
+SHIPPED_DIR = Path(__file__).resolve().parent / "shipped"
 
 
 def load_scenario(source) -> Scenario:
@@ -73,10 +75,24 @@ def load_scenario(source) -> Scenario:
 
 
 def scenario_path(source) -> Path:
-    """The file a scenario argument names: the path itself when it exists, else the shipped scenario of that name."""
+    """The file a scenario argument names: the path itself when it exists, else the shipped scenario of that
+    name; neither is a ScenarioError with the closest file or shipped name (a mistyped name or suffix)."""
     path = Path(source).expanduser()
     shipped = SHIPPED_DIR / f"{path.name.removesuffix('.yaml')}.yaml"
-    return shipped if not path.exists() and path.parent == Path(".") and shipped.is_file() else path
+    if path.exists():
+        return path
+    if path.parent == Path(".") and shipped.is_file():
+        return shipped
+    names = shipped_names()
+    nearby = sorted(p.name for p in path.parent.glob("*.y*ml")) if path.parent.is_dir() else []
+    guess = learners.did_you_mean(path.name, nearby) or learners.did_you_mean(path.stem, names)
+    raise ScenarioError(f"{source}: no such scenario file{guess}; shipped scenarios (by name, from any folder): "
+                        f"{', '.join(names)}")
+
+
+def shipped_names() -> list:
+    """Names of the shipped scenarios, the ones a name alone finds."""
+    return sorted(p.stem for p in SHIPPED_DIR.glob("*.yaml"))
 
 
 def derived_mapping(path, **changes) -> dict:

@@ -5,7 +5,7 @@ parsed once into a `SourceSpec` (kind, argument, options).
   `.../<date>/<date>_drive_<id>_sync` -> `RawDrive`, or a KITTI object folder holding `training/` (or the
   `training` folder itself) -> `ObjectDataset`
 - `kitti:<date>_drive_<id>` (no `/`): the raw drive `<root>/<date>/<date>_drive_<id>_sync` under the KITTI root
-  ($CQP_ENV_KITTI, else the repository's `data/kitti/`, beside `scenarios/`)
+  ($CQP_ENV_KITTI, which `--kitti` sets, else `data/kitti/` under the working directory)
 - `prepared:<dir>`: frames prepared by `cqp-env prepare` (read by cqp_env.online.source_problems)
 - `synthetic:<profile>[?frames=N&seed=S&resolution=D&shift=NAME:SEVERITY[,NAME:SEVERITY…]]` -> `SyntheticSource`:
   the simulated world of a shipped profile or a profile YAML path, with drift overlays applied in the order given
@@ -30,7 +30,7 @@ KINDS = ("kitti", "prepared", "synthetic")
 SYNTHETIC_DEFAULTS = {"frames": 100, "seed": 0, "resolution": 0.17, "shift": ()}  # in canonical order
 DRIVE_ID = re.compile(r"(?P<date>\d{4}_\d{2}_\d{2})_drive_(?P<drive>[\w.+-]+)")  # a folder name ends in _sync instead
 KITTI_ROOT_VARIABLE = "CQP_ENV_KITTI"
-DEFAULT_KITTI_ROOT = Path(__file__).resolve().parents[2] / "data" / "kitti"
+DEFAULT_KITTI_ROOT = Path("data") / "kitti"  # under the working directory: a clone and a wheel alike
 
 
 class SourceSpecError(ValueError):
@@ -38,8 +38,9 @@ class SourceSpecError(ValueError):
 
 
 def kitti_root() -> Path:
-    """Where `kitti:<date>_drive_<id>` drives are looked up: $CQP_ENV_KITTI, else data/kitti/ of the repository."""
-    return Path(os.environ.get(KITTI_ROOT_VARIABLE) or DEFAULT_KITTI_ROOT).expanduser()
+    """Where `kitti:<date>_drive_<id>` drives are looked up: $CQP_ENV_KITTI (which `--kitti` sets), else
+    data/kitti/ under the current working directory."""
+    return Path(os.environ.get(KITTI_ROOT_VARIABLE) or Path.cwd() / DEFAULT_KITTI_ROOT).expanduser()
 
 
 @dataclass(frozen=True)

@@ -23,10 +23,10 @@ from cqp_env.reproduce.chapter4 import items
 from cqp_env.reproduce.chapter4.runs import Runs, cut_scenario, env_options, read_oracles, read_runs
 from cqp_env.reproduce.chapter3 import json_safe, write_item  # a table's JSON (NaN as null) and Markdown, atomically
 from cqp_env.reproduce.chapter4.thesis import FIGURES
-from cqp_env.scenarios import WORLD_RANGES, load_scenario
+from cqp_env.scenarios import SHIPPED_DIR, WORLD_RANGES, load_scenario
 from cqp_env.core.storage import write_text_atomic
 
-SCENARIO_DIR = Path(__file__).resolve().parents[3] / "scenarios"
+SCENARIO_DIR = SHIPPED_DIR
 DRIVES = ("drive_0071", "drive_0095", "drive_0038", "drive_0093")
 LEARNERS = {"fixed": "frozen", "online": "adagrad-reset", "partial": "partial:inner=adagrad-reset"}
 FULL_RECOVERY = 50  # Figure 4.9: the first 50 frames after the switch
