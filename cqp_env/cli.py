@@ -8,6 +8,7 @@ import sys
 import warnings
 from importlib import metadata
 
+from cqp_env.commands import unknown_options_message
 from cqp_env.commands import (compare, demo, oracle, prepare, report, reproduce, run, sweep, synth, train,
                               train_fcn, tune_learners, tune_loss)
 from cqp_env.sources.spec import KITTI_ROOT_VARIABLE
@@ -43,6 +44,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def parse(argv=None) -> argparse.Namespace:
+    """The parsed command line; an option the command does not take is an error of that command (its usage,
+    and the form it takes instead), not the top-level usage."""
+    parser = build_parser()
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        sub = parser._subparsers._group_actions[0].choices[args.command]
+        sub.error(unknown_options_message(args.command, sub, extra))
+    return args
+
+
 def installed_version() -> str:
     """The installed distribution's version (pyproject.toml's), or a note when cqp-env runs uninstalled."""
     try:
@@ -54,7 +66,7 @@ def installed_version() -> str:
 def main(argv=None) -> int:
     """Run one sub-command; bad input (every project error is a ValueError naming file, key and value, or a
     missing file) is reported as its message on stderr with exit status 2, not as a traceback."""
-    args = build_parser().parse_args(argv)
+    args = parse(argv)
     signal.signal(signal.SIGINT, signal.default_int_handler)  # even when started with SIGINT ignored (`cmd &`)
     signal.signal(signal.SIGTERM, raise_interrupt)  # SIGTERM stops as Ctrl-C does
     warnings.formatwarning = _one_line_warning

@@ -21,6 +21,54 @@ def parse_overrides(items) -> dict:
     return values
 
 
+def add_repeatable_option(parser, singular: str, plural: str, help: str, **kinds):
+    """One command-line grammar for lists: `--PLURAL A B` and repeated `--SINGULAR A`, in any mix, both into
+    `args.PLURAL` (None when neither is given), so what works for one command works for every other."""
+    parser.add_argument(f"--{plural}", dest=plural, nargs="+", action="extend", help=f"{help} (or repeat --{singular})",
+                        **kinds)
+    parser.add_argument(f"--{singular}", dest=plural, action="append", help=f"one of --{plural}, repeatable", **kinds)
+
+
+def add_learners_option(parser, help="learner specs; default: the scenario's learners"):
+    """`--learners A B` / `--learner A` (repeatable) into args.learners."""
+    add_repeatable_option(parser, "learner", "learners", help, metavar="NAME[:k=v,...]")
+
+
+def add_seeds_option(parser, help="run seeds; default: the scenario's seeds"):
+    """`--seeds 0 1` / `--seed 0` (repeatable) into args.seeds."""
+    add_repeatable_option(parser, "seed", "seeds", help, type=int, metavar="K")
+
+
+def twin(option: str) -> str:
+    """`--learners` for `--learner` and back."""
+    return option[:-1] if option.endswith("s") else option + "s"
+
+
+def unknown_options_message(command: str, parser, extra) -> str:
+    """What to say of arguments a command does not take: the form it takes instead, where there is one."""
+    import difflib  # noqa: PLC0415
+
+    known = [option for action in parser._actions for option in action.option_strings]
+    positional = [action.dest for action in parser._actions if not action.option_strings]
+    words = []
+    for k, item in enumerate(extra):
+        option = item.split("=")[0]
+        if not option.startswith("--"):
+            if k == 0:  # values after an unknown option are its own
+                words.append(f"unexpected argument {item!r}")
+        elif twin(option) in known:
+            words.append(f"{option}: `{command}` takes {twin(option)} (one value{'s' if twin(option).endswith('s') else ''})")
+        elif option.rstrip("s") == "--scenario" and any(p.startswith("scenario") for p in positional):
+            words.append(f"{option}: `{command}` takes its scenario{'s' if 'scenarios' in positional else ''} "
+                         f"as positional arguments (cqp-env {command} {' '.join(p.upper() for p in positional)} …)")
+        elif option.rstrip("s") in ("--learner", "--seed", "--scenario"):
+            words.append(f"{option}: `{command}` takes no {option[2:].rstrip('s')}s")
+        else:
+            close = difflib.get_close_matches(option, known, n=1, cutoff=0.6)
+            words.append(f"{option}: no such option" + (f" (did you mean {close[0]}?)" if close else ""))
+    return "; ".join(words) + f"; see cqp-env {command} --help"
+
+
 def add_kitti_option(parser):
     """`--kitti ROOT`: where `kitti:<date>_drive_<id>` drives are found (the CLI exports it as $CQP_ENV_KITTI)."""
     parser.add_argument("--kitti", metavar="ROOT",

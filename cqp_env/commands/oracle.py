@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cqp_env.commands import add_kitti_option, add_worlds_option, parse_overrides, scenario_for_run
+from cqp_env.commands import add_kitti_option, add_seeds_option, add_worlds_option, parse_overrides, scenario_for_run
 from cqp_env.oracle import OracleBudget, write_oracle_file
 from cqp_env.runs.runner import learner_slug
 from cqp_env.scenarios import load_scenario
@@ -14,7 +14,7 @@ HELP = "fit the hindsight oracle (best fixed Θ from ground truth) and the loss 
 def configure(parser):
     parser.add_argument("scenario", help="scenario YAML file")
     parser.add_argument("--out", required=True, help="results folder (the one `run` and `sweep` write)")
-    parser.add_argument("--seed", action="append", type=int, help="run seed (repeatable); default: the scenario's seeds")
+    add_seeds_option(parser)
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override an env option, as for `run` (the file is named after the overrides)")
     parser.add_argument("--budget", action="append", default=[], metavar="KEY=VALUE",
@@ -38,7 +38,7 @@ def run(args) -> int:
         budget = OracleBudget(**parse_overrides(args.budget))
     except TypeError as error:
         raise ValueError(f"--budget: {error}") from None
-    for seed in args.seed if args.seed is not None else load_scenario(args.scenario).seeds:
+    for seed in args.seeds if args.seeds is not None else load_scenario(args.scenario).seeds:
         scenario = load_scenario(scenario_for_run(args.scenario, seed, args.worlds, args.out))  # as `run` reads it
         path = oracle_path(args.out, scenario.name, seed, overrides)
         if path.exists() and not args.force:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from cqp_env.commands import add_kitti_option
+from cqp_env.commands import add_kitti_option, add_seeds_option
 
 HELP = ("regenerate the thesis's tables and figures: Chapter 3 (Tables 3.2/3.3, Figures 3.9/3.10/3.12 on "
         "held-out drive stand-ins) and Chapter 4 (Tables 4.2/4.3, Figures 4.2/4.6/4.8/4.9/4.10 on evaluation worlds, "
@@ -19,8 +19,7 @@ def configure(parser):
     parser.add_argument("--quick", action="store_true",
                         help="a small configuration (Chapter 3: two worlds per drive, one frame each, two weights; Chapter 4: two worlds, "
                              "4 frames per segment, B ∈ {1, 10}, three leaderboard scenarios)")
-    parser.add_argument("--seeds", nargs="+", type=int,
-                        help="run seeds, one world each (default: 0 1 2 3 4, quick 0 1)")
+    add_seeds_option(parser, "run seeds, one world each (default: 0 1 2 3 4, quick 0 1)")
     parser.add_argument("--cache", help="Chapter 3: folder for prepared frames (default OUT/.cache)")
     parser.add_argument("--losses", nargs="+", metavar="LOSS",
                         help="Chapter 4: losses to run each item under (default: thesis tuned; tuned is left out, "

@@ -1,7 +1,8 @@
 """`cqp-env run SCENARIO`: each learner over the scenario (per-frame CSV + JSON summary per learner and seed)."""
 from __future__ import annotations
 
-from cqp_env.commands import add_kitti_option, add_worlds_option, check_runs, parse_overrides, scenario_for_run
+from cqp_env.commands import (add_kitti_option, add_learners_option, add_seeds_option, add_worlds_option, check_runs,
+                              parse_overrides, scenario_for_run)
 from cqp_env.runs.runner import RunTask, run_one
 
 HELP = "run learners over a scenario; results (CSV per frame, JSON summary) are resumable per learner"
@@ -9,9 +10,8 @@ HELP = "run learners over a scenario; results (CSV per frame, JSON summary) are 
 
 def configure(parser):
     parser.add_argument("scenario", help="scenario YAML file")
-    parser.add_argument("--learner", action="append", metavar="NAME[:k=v,...]",
-                        help="learner spec (repeatable); default: the scenario's learners")
-    parser.add_argument("--seed", action="append", type=int, help="seed (repeatable); default: the scenario's seeds")
+    add_learners_option(parser)
+    add_seeds_option(parser)
     parser.add_argument("--out", required=True, help="results folder")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override an env option, e.g. --set B=10 --set gradient=fd")
@@ -22,10 +22,10 @@ def configure(parser):
 
 def run(args) -> int:
     overrides = parse_overrides(args.set)
-    (scenario,) = check_runs([args.scenario], args.learner, overrides, args.seed, args.worlds)
-    seeds = args.seed if args.seed is not None else scenario.seeds
+    (scenario,) = check_runs([args.scenario], args.learners, overrides, args.seeds, args.worlds)
+    seeds = args.seeds if args.seeds is not None else scenario.seeds
     paths = {seed: scenario_for_run(args.scenario, seed, args.worlds, args.out) for seed in seeds}
-    for learner in args.learner or scenario.learners:
+    for learner in args.learners or scenario.learners:
         for seed in seeds:
             summary = run_one(paths[seed], learner, seed, args.out, overrides, cache_dir=args.cache)
             print(f"{summary['scenario']}  {learner:<24} seed {seed}: accuracy {summary['accuracy']:.4f}  "

@@ -3,7 +3,8 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from cqp_env.commands import add_kitti_option, add_worlds_option, check_runs, parse_overrides, scenario_for_run
+from cqp_env.commands import (add_kitti_option, add_learners_option, add_seeds_option, add_worlds_option, check_runs,
+                              parse_overrides, scenario_for_run)
 from cqp_env.runs.runner import sweep, sweep_tasks
 
 HELP = "sweep scenarios x learners x seeds on a local process pool or Ray (resumable)"
@@ -11,10 +12,11 @@ HELP = "sweep scenarios x learners x seeds on a local process pool or Ray (resum
 
 def configure(parser):
     parser.add_argument("scenarios", nargs="+", help="scenario YAML files")
-    parser.add_argument("--learners", nargs="+", metavar="NAME[:k=v,...]", help="default: each scenario's learners")
-    parser.add_argument("--seeds", nargs="+", type=int, help="default: each scenario's seeds")
+    add_learners_option(parser, "learner specs; default: each scenario's learners")
+    add_seeds_option(parser, "run seeds; default: each scenario's seeds")
     parser.add_argument("--out", required=True, help="results folder")
-    parser.add_argument("--backend", choices=("local", "ray"), default="local")
+    parser.add_argument("--backend", choices=("local", "ray"), default="local",
+                        help="local: a process pool on this machine (default); ray: a Ray cluster (pip install '.[ray]')")
     parser.add_argument("--workers", type=int, default=2, help="processes (local) or CPUs (ray); default 2")
     parser.add_argument("--address", help="Ray cluster address (default: start a local Ray)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override an env option")

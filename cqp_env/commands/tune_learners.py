@@ -2,7 +2,8 @@
 with the same budget under each loss (cqp_env.runs.tune_learners), gathered in DIR/learners.yaml."""
 from __future__ import annotations
 
-from cqp_env.commands.tune_loss import add_search_options, seed_range
+from cqp_env.commands import add_learners_option
+from cqp_env.commands.tune_loss import add_search_options, seed_range, training_scenarios
 
 HELP = ("tune every learner's own rate with the same budget under each loss on training worlds (one resumable "
         "search each) and gather the chosen specs in DIR/learners.yaml")
@@ -12,8 +13,7 @@ def configure(parser):
     add_search_options(parser, choose="10-13", score="20-23")
     parser.add_argument("--loss", action="append", required=True, metavar="LOSS",
                         help="loss to tune under (repeatable): thesis, thesis-per-step, tuned or a loss file")
-    parser.add_argument("--learner", action="append", metavar="NAME",
-                        help="learner to tune (repeatable; default: every learner with a rate)")
+    add_learners_option(parser, "learners to tune; default: every learner with a rate")
     parser.add_argument("--out", required=True, metavar="DIR",
                         help="folder of the searches (DIR/<loss>/<learner>.yaml and journals) and DIR/learners.yaml")
     parser.add_argument("--trials", type=int, default=12, help="finished trials per search (default 12)")
@@ -27,7 +27,7 @@ def run(args) -> int:
 
     command = ("cqp-env tune-learners " + " ".join(shlex.quote(a) for a in sys.argv[2:])
                if sys.argv[1:2] == ["tune-learners"] else "")
-    data = tune_learners(args.scenario, args.out, args.loss, args.learner, args.trials, args.workers,
+    data = tune_learners(training_scenarios(args), args.out, args.loss, args.learners, args.trials, args.workers,
                          seed_range(args.choose, "--choose"), seed_range(args.score, "--score"),
                          cache_dir=args.cache, command=command)
     for loss, entry in data["losses"].items():

@@ -2,7 +2,7 @@
 with `--learner NAME --loss LOSS`, the same budget for one learner's own rate under a fixed loss."""
 from __future__ import annotations
 
-from cqp_env.commands import add_kitti_option
+from cqp_env.commands import add_kitti_option, add_repeatable_option
 
 HELP = ("search the loss weights and adagrad-reset's lr, delta, v on training worlds (Optuna TPE, resumable), "
         "score the choice on held-out training worlds and write the loss file")
@@ -25,11 +25,18 @@ def configure(parser):
     parser.add_argument("--sampler-seed", type=int, default=0, help="seed of the TPE sampler (default 0)")
 
 
+def training_scenarios(args) -> list:
+    """The searches' training scenarios, which `--scenario` / `--scenarios` must name."""
+    if not args.scenarios:
+        raise ValueError("name the training scenarios with --scenario FILE (repeatable) or --scenarios FILE ...")
+    return args.scenarios
+
+
 def add_search_options(parser, choose: str, score: str):
     """The options every search on training worlds takes: scenarios, workers, choosing and held-out run seeds,
     the frame cache and the KITTI root."""
-    parser.add_argument("--scenario", action="append", required=True, metavar="TRAINING_SCENARIO",
-                        help="training scenario YAML (repeatable), e.g. scenarios/training/drives_switch.yaml")
+    add_repeatable_option(parser, "scenario", "scenarios", "training scenario YAMLs, e.g. "
+                          "scenarios/training/drives_switch.yaml; required", metavar="TRAINING_SCENARIO")
     parser.add_argument("--workers", type=int, default=2, help="trials evaluated at once (default 2)")
     first, last = (int(k) for k in choose.split("-"))
     parser.add_argument("--choose", default=choose, metavar="K-K",
@@ -53,7 +60,7 @@ def run(args) -> int:
         raise ValueError("--learner and --loss go together (a learner's own rate under a fixed loss)")
     search = LearnerSearch(args.learner, args.loss) if args.learner else None
     command = "cqp-env tune-loss " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if sys.argv[1:2] == ["tune-loss"] else ""
-    record = tune(args.scenario, args.out, args.trials, args.workers, seed_range(args.choose, "--choose"),
+    record = tune(training_scenarios(args), args.out, args.trials, args.workers, seed_range(args.choose, "--choose"),
                   seed_range(args.score, "--score"), worlds=args.worlds, cache_dir=args.cache, command=command,
                   sampler_seed=args.sampler_seed, timeout=args.timeout, search=search)
     start = "defaults" if search else "thesis"
