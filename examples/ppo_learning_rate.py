@@ -38,7 +38,7 @@ from cqp_env.wrappers import LearningRateControl
 ENV_ID = "cqp_env/SegmentationStream-v0"
 
 
-QUICK = {"timesteps": 1024, "worlds": 3, "training_worlds": 4, "frames": 15}
+QUICK = {"timesteps": 256, "worlds": 3, "training_worlds": 2, "frames": 8}
 
 
 def scenario(name: str, worlds: str, frames: int | None = None) -> dict:

@@ -69,6 +69,12 @@ def unknown_options_message(command: str, parser, extra) -> str:
     return "; ".join(words) + f"; see cqp-env {command} --help"
 
 
+def add_cache_option(parser, out="OUT"):
+    """`--cache DIR`, with the one default every command has (cqp_env.runs.runner.frames_cache)."""
+    parser.add_argument("--cache", metavar="DIR", help=f"folder for prepared frames (default: $CQP_ENV_CACHE, else "
+                                                       f"{out}/.cache)")
+
+
 def add_kitti_option(parser):
     """`--kitti ROOT`: where `kitti:<date>_drive_<id>` drives are found (the CLI exports it as $CQP_ENV_KITTI)."""
     parser.add_argument("--kitti", metavar="ROOT",

@@ -3,9 +3,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cqp_env.commands import add_kitti_option, add_seeds_option, add_worlds_option, parse_overrides, scenario_for_run
+from cqp_env.commands import add_cache_option, add_kitti_option, add_seeds_option, add_worlds_option, parse_overrides, scenario_for_run
 from cqp_env.oracle import OracleBudget, write_oracle_file
-from cqp_env.runs.runner import learner_slug
+from cqp_env.runs.runner import frames_cache, learner_slug
 from cqp_env.scenarios import load_scenario
 
 HELP = "fit the hindsight oracle (best fixed Θ from ground truth) and the loss oracle per segment; resumable"
@@ -21,7 +21,7 @@ def configure(parser):
                         help="change the search budget (cqp_env.oracle.OracleBudget: fit_frames, batch, steps, "
                              "checkpoints, restarts, spread, lr, reg), e.g. --budget steps=100")
     parser.add_argument("--force", action="store_true", help="refit even when the oracle file exists")
-    parser.add_argument("--cache", help="folder for prepared frames (default OUT/.cache)")
+    add_cache_option(parser)
     add_worlds_option(parser)
     add_kitti_option(parser)
 
@@ -44,7 +44,7 @@ def run(args) -> int:
         if path.exists() and not args.force:
             print(f"{path}: exists, skipped (--force refits)")
             continue
-        result = write_oracle_file(path, scenario, seed, overrides, cache_dir=args.cache or Path(args.out) / ".cache",
+        result = write_oracle_file(path, scenario, seed, overrides, cache_dir=frames_cache(args.out, args.cache),
                                    budget=budget)
         for segment in result["segments"]:
             print(f"{scenario.name} seed {seed} {segment['name']:<16} frozen {segment['frozen']['accuracy']:.4f}  "

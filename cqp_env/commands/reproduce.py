@@ -5,7 +5,8 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from cqp_env.commands import add_kitti_option, add_seeds_option
+from cqp_env.commands import add_cache_option, add_kitti_option, add_seeds_option
+from cqp_env.runs.runner import frames_cache
 
 HELP = ("regenerate the thesis's tables and figures: Chapter 3 (Tables 3.2/3.3, Figures 3.9/3.10/3.12 on "
         "held-out drive stand-ins) and Chapter 4 (Tables 4.2/4.3, Figures 4.2/4.6/4.8/4.9/4.10 on evaluation worlds, "
@@ -20,7 +21,7 @@ def configure(parser):
                         help="a small configuration (Chapter 3: two worlds per drive, one frame each, two weights; Chapter 4: two worlds, "
                              "4 frames per segment, B ∈ {1, 10}, three leaderboard scenarios)")
     add_seeds_option(parser, "run seeds, one world each (default: 0 1 2 3 4, quick 0 1)")
-    parser.add_argument("--cache", help="Chapter 3: folder for prepared frames (default OUT/.cache)")
+    add_cache_option(parser)  # Chapter 3's; Chapter 4 keeps OUT/.cache
     parser.add_argument("--losses", nargs="+", metavar="LOSS",
                         help="Chapter 4: losses to run each item under (default: thesis tuned; tuned is left out, "
                              "with a note, while its loss file does not exist)")
@@ -46,7 +47,7 @@ def run(args) -> int:
         config = chapter3.QUICK if args.quick else chapter3.FULL
         if args.seeds:
             config = config.with_run_seeds(args.seeds)
-        print(chapter3.reproduce(out / "chapter3", config, cache_dir=args.cache or out / ".cache",
+        print(chapter3.reproduce(out / "chapter3", config, cache_dir=frames_cache(out, args.cache),
                                  workers=args.workers))
     if config4 is not None:
         print(chapter4.reproduce(out / "chapter4", config4, backend=args.backend, workers=args.workers))

@@ -1,7 +1,7 @@
 """`cqp-env run SCENARIO`: each learner over the scenario (per-frame CSV + JSON summary per learner and seed)."""
 from __future__ import annotations
 
-from cqp_env.commands import (add_kitti_option, add_learners_option, add_seeds_option, add_worlds_option, check_runs,
+from cqp_env.commands import (add_cache_option, add_kitti_option, add_learners_option, add_seeds_option, add_worlds_option, check_runs,
                               parse_overrides, scenario_for_run)
 from cqp_env.runs.runner import RunTask, run_one
 
@@ -15,7 +15,7 @@ def configure(parser):
     parser.add_argument("--out", required=True, help="results folder")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override an env option, e.g. --set B=10 --set gradient=fd")
-    parser.add_argument("--cache", help="folder for prepared frames (default OUT/.cache)")
+    add_cache_option(parser)
     add_worlds_option(parser)
     add_kitti_option(parser)
 

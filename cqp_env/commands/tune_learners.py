@@ -3,7 +3,7 @@ with the same budget under each loss (cqp_env.runs.tune_learners), gathered in D
 from __future__ import annotations
 
 from cqp_env.commands import add_learners_option
-from cqp_env.commands.tune_loss import add_search_options, seed_range, training_scenarios
+from cqp_env.commands.tune_loss import add_search_options, search_cache, seed_range, training_scenarios
 
 HELP = ("tune every learner's own rate with the same budget under each loss on training worlds (one resumable "
         "search each) and gather the chosen specs in DIR/learners.yaml")
@@ -29,7 +29,7 @@ def run(args) -> int:
                if sys.argv[1:2] == ["tune-learners"] else "")
     data = tune_learners(training_scenarios(args), args.out, args.loss, args.learners, args.trials, args.workers,
                          seed_range(args.choose, "--choose"), seed_range(args.score, "--score"),
-                         cache_dir=args.cache, command=command)
+                         cache_dir=search_cache(args), command=command)
     for loss, entry in data["losses"].items():
         for name, row in entry["learners"].items():
             held = row["held_out"]

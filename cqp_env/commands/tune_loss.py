@@ -2,7 +2,10 @@
 with `--learner NAME --loss LOSS`, the same budget for one learner's own rate under a fixed loss."""
 from __future__ import annotations
 
-from cqp_env.commands import add_kitti_option, add_repeatable_option
+from pathlib import Path
+
+from cqp_env.commands import add_cache_option, add_kitti_option, add_repeatable_option
+from cqp_env.runs.runner import frames_cache
 
 HELP = ("search the loss weights and adagrad-reset's lr, delta, v on training worlds (Optuna TPE, resumable), "
         "score the choice on held-out training worlds and write the loss file")
@@ -23,6 +26,12 @@ def configure(parser):
     parser.add_argument("--timeout", type=float, metavar="SECONDS",
                         help="start no new trial after this many seconds (a rerun resumes the search)")
     parser.add_argument("--sampler-seed", type=int, default=0, help="seed of the TPE sampler (default 0)")
+
+
+def search_cache(args) -> Path:
+    """The searches' frames cache: --cache, else $CQP_ENV_CACHE, else .cache in the folder of --out."""
+    out = Path(args.out)
+    return frames_cache(out if out.suffix == "" else out.parent, args.cache)
 
 
 def training_scenarios(args) -> list:
@@ -46,7 +55,7 @@ def add_search_options(parser, choose: str, score: str):
     parser.add_argument("--score", default=score, metavar="K-K",
                         help=f"held-out run seeds the choice is scored on (default {score}: worlds "
                              f"{1000 + 10 * first}-{1000 + 10 * last + 9})")
-    parser.add_argument("--cache", help="folder for prepared frames (default $CQP_ENV_CACHE or ~/.cache/cqp-env)")
+    add_cache_option(parser, "the folder of --out")
     add_kitti_option(parser)
 
 
@@ -61,7 +70,7 @@ def run(args) -> int:
     search = LearnerSearch(args.learner, args.loss) if args.learner else None
     command = "cqp-env tune-loss " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if sys.argv[1:2] == ["tune-loss"] else ""
     record = tune(training_scenarios(args), args.out, args.trials, args.workers, seed_range(args.choose, "--choose"),
-                  seed_range(args.score, "--score"), worlds=args.worlds, cache_dir=args.cache, command=command,
+                  seed_range(args.score, "--score"), worlds=args.worlds, cache_dir=search_cache(args), command=command,
                   sampler_seed=args.sampler_seed, timeout=args.timeout, search=search)
     start = "defaults" if search else "thesis"
     held = record["held_out_score"]

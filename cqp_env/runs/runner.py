@@ -113,11 +113,15 @@ def run_one(scenario, learner: str, seed: int, out_dir, env_options=None, cache_
     return summary
 
 
+def frames_cache(out_dir, given=None) -> Path:
+    """The one default of every command's frames cache: `given` (--cache), else $CQP_ENV_CACHE, else
+    OUT/.cache beside the results (prepared frames are keyed by content, so any of them can be shared)."""
+    return Path(given or os.environ.get("CQP_ENV_CACHE") or Path(out_dir) / ".cache").expanduser()
+
+
 def _run_setup(scenario, task: RunTask, cache_dir=None):
     """(env, learner, run key) of a task; `scenario` is its loaded Scenario."""
-    if cache_dir is None:
-        cache_dir = Path(task.out_dir) / ".cache"
-    env = SegmentationStream(scenario, cache_dir=cache_dir, record_timing=True, **dict(task.env_options))
+    env = SegmentationStream(scenario, cache_dir=frames_cache(task.out_dir, cache_dir), record_timing=True, **dict(task.env_options))
     agent = learners.make_from_spec(task.learner)
     return env, agent, run_key(env, agent, task.seed)
 
@@ -273,7 +277,7 @@ def sweep_tasks(scenarios, learner_specs, seeds, out_dir, env_options=None) -> l
 def prepare_scenarios(scenarios, out_dir, cache_dir=None):
     """Prepare the frame sources of every scenario once, before workers start (they then only read the cache)."""
     for path in scenarios:
-        ScenarioStream(load_scenario(path), cache_dir=cache_dir or Path(out_dir) / ".cache").prepare()
+        ScenarioStream(load_scenario(path), cache_dir=frames_cache(out_dir, cache_dir)).prepare()
 
 
 def _run_task(task: RunTask) -> str:
