@@ -1,10 +1,14 @@
 """cqp_env.testing: seeded learner-vs-baseline comparisons on a small problem-level switch scenario."""
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 import learners
 from cqp_env.scenarios import load_scenario
 from cqp_env.testing import Comparison, _learner, assert_recovers, compare_learners
+
+SHIPPED_FILE = Path(__file__).resolve().parents[1] / "scenarios" / "problems_switch_small.yaml"
 
 # a smaller copy of scenarios/problems_switch_small.yaml: +1.5 building-logit bias after 15 frames
 SWITCH = {
@@ -61,7 +65,8 @@ def test_assert_recovers_passes_and_fails_with_the_table():
 def test_scenario_name_resolves_to_shipped_file_from_any_folder(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     for name in ("problems_switch_small", "problems_switch_small.yaml"):
-        assert str(load_scenario(name).path).endswith("scenarios/problems_switch_small.yaml")
+        path = load_scenario(name).path  # inside the package; in a clone, a link to the top-level scenarios/
+        assert path.parent.name == "shipped" and path.resolve() == SHIPPED_FILE.resolve()
     (tmp_path / "problems_switch_small.yaml").write_text("name: mine\nsegments: [{name: a, problems: {m: 20}, frames: 2}]\n")
     assert load_scenario("problems_switch_small.yaml").name == "mine"  # a file of that name here comes first
     with pytest.raises(ValueError, match="no_such_scenario"):

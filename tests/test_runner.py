@@ -140,7 +140,8 @@ def test_cli_run_and_report(tmp_path):
     assert summary["env_options"]["B"] == 3 and summary["seed"] == 3
     shown = subprocess.run([sys.executable, "-m", "cqp_env.cli", "report", str(out)], cwd=ROOT, capture_output=True,
                            text=True)
-    assert shown.returncode == 0 and "| adagrad:lr=0.05 [B=3] | 1 |" in shown.stdout
+    assert shown.returncode == 0 and "| adagrad (custom) [B=3] | 1 |" in shown.stdout  # a short label,
+    assert "adagrad (custom) = `adagrad:lr=0.05`" in shown.stdout                       # the spec beside it
 
 
 @pytest.mark.parametrize("argv, hint", [

@@ -102,7 +102,7 @@ def test_not_yaml_empty_and_missing_file(tmp_path):
         load_scenario(_write(tmp_path, "segments:\n  - [unclosed\n"))
     with pytest.raises(ScenarioError, match="the file is empty"):
         load_scenario(_write(tmp_path, "", "empty.yaml"))
-    with pytest.raises(ScenarioError, match="cannot read scenario file"):
+    with pytest.raises(ScenarioError, match="absent.yaml: no such scenario file"):
         load_scenario(tmp_path / "absent.yaml")
     with pytest.raises(ScenarioError, match="<scenario mapping>: <top>: missing required key 'segments'"):
         load_scenario({"name": "x"})

@@ -64,9 +64,9 @@ def run(args) -> int:
     return 0
 
 
-NEXT = ("over evaluation worlds with an interval: `cqp-env sweep scenarios/problems_drive_0093_to_0071.yaml "
-        "--worlds evaluation --seeds 0 1 2 3 4 --out results/eval` then `cqp-env report results/eval`; write a "
-        "policy: docs/learners.md; every option: `cqp-env COMMAND --help`")
+NEXT = ("over five evaluation worlds with an interval: `cqp-env sweep problems_drive_0093_to_0071 --worlds evaluation "
+        "--seeds 0 1 2 3 4 --out results/eval` then `cqp-env report results/eval`; write a policy: docs/learners.md "
+        "in the repository; every option: `cqp-env COMMAND --help`")
 
 WHAT = {"accuracy.png": "per-frame accuracy of every learner (overall, with and without reference labels)",
         "recovery.png": "accuracy over the first frames after the switch",

@@ -48,13 +48,13 @@ def collect(results_dir) -> dict:
             runs.sort(key=lambda run: run[0]["seed"])
         rows = {labels[learner] + _overrides_label(json.loads(overrides)): runs
                 for (learner, overrides), runs in by_learner.items()}
-        ranked[scenario] = dict(sorted(rows.items(), key=lambda row: -_rank_value(row[1])))
+        ranked[scenario] = dict(sorted(rows.items(), key=lambda row: (-_rank_value(row[1]), row[0])))
     return ranked
 
 
 def _rank_value(runs) -> float:
     """What a report ranks learners by: mean recovery over seeds where the scenario has a switch, else mean
-    accuracy (the demo's closing sentence ranks by the same)."""
+    accuracy; ties by label (the demo's closing sentence ranks the same way)."""
     key = "recovery" if runs[0][0].get("switch_frames") else "accuracy"
     values = [run[0].get(key, np.nan) for run in runs]
     return float(np.nanmean(values)) if np.any(np.isfinite(values)) else -np.inf
@@ -321,6 +321,7 @@ def plot_recovery(learners: dict, switches, recovery_frames, path, colours=None)
                 curves.append(curve)
         _seed_curves(ax, offsets, curves, learner, colours[learner])
     ax.xaxis.set_major_locator(_integer_ticks())
+    ax.set_ylim(0, 1.02)  # the band may reach past what an accuracy can be
     ax.set_xlabel("frames after the switch")
     ax.set_ylabel("accuracy")
     counts = sorted({len(r) for r in learners.values()})

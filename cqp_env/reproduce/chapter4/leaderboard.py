@@ -38,7 +38,7 @@ def leaderboard(board_runs: dict, board_oracles: dict, final_frames: int) -> dic
         entry = {"headroom": room, "losses": {}, "verdict": {}}
         for loss, by_learner in by_loss.items():
             rows = {name: learner_entry(runs, oracles, final_frames) for name, runs in by_learner.items()}
-            entry["losses"][loss] = dict(sorted(rows.items(), key=lambda kv: -_value(kv[1]["recovery"])))
+            entry["losses"][loss] = dict(sorted(rows.items(), key=lambda kv: (-_value(kv[1]["recovery"]), kv[0])))
             entry["verdict"][loss] = winner_sentence({n: r["recovery"] for n, r in rows.items()}, room[0],
                                                      f"Under the {loss} loss")
         result[scenario] = entry
@@ -52,7 +52,7 @@ def _value(value) -> float:
 def winner_sentence(recovery: dict, room, context: str = "") -> str:
     """Who recovered best after the switch, by how much over the runner-up and the frozen Θ, against the oracle's
     headroom over the frozen Θ (`room`; None: the oracle was not run)."""
-    ranked = sorted(recovery, key=lambda n: -_value(recovery[n]))
+    ranked = sorted(recovery, key=lambda n: (-_value(recovery[n]), n))  # ties by name, as report tables rank
     best = ranked[0]
     words = [f"{context + ', ' if context else ''}{best} recovered best "
              f"({recovery[best]:.3f} mean accuracy after the switch"]
