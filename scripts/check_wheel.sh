@@ -11,6 +11,7 @@ trap 'rm -rf "$SCRATCH"' EXIT
 unset PYTHONPATH PYTHONDONTWRITEBYTECODE  # nothing from the clone on the path; byte-compiling on, as pip does for users
 
 echo "== wheel: build"
+rm -rf build cqp_env.egg-info  # setuptools' build folder keeps files deleted since; build from the tree as it is
 "$PYTHON" -m pip wheel --quiet --no-deps --wheel-dir "$SCRATCH/dist" . 2>&1 | tee "$SCRATCH/build.log"
 if grep -qi "warning" "$SCRATCH/build.log"; then echo "the wheel's build printed warnings" >&2; exit 1; fi
 WHEEL=$(ls "$SCRATCH"/dist/cqp_env-*.whl)
