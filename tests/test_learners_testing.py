@@ -1,10 +1,14 @@
 """cqp_env.testing: seeded learner-vs-baseline comparisons on a small problem-level switch scenario."""
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 import learners
 from cqp_env.scenarios import load_scenario
 from cqp_env.testing import Comparison, _learner, assert_recovers, compare_learners
+
+SHIPPED_FILE = Path(__file__).resolve().parents[1] / "scenarios" / "problems_switch_small.yaml"
 
 # a smaller copy of scenarios/problems_switch_small.yaml: +1.5 building-logit bias after 15 frames
 SWITCH = {
@@ -61,7 +65,8 @@ def test_assert_recovers_passes_and_fails_with_the_table():
 def test_scenario_name_resolves_to_shipped_file_from_any_folder(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     for name in ("problems_switch_small", "problems_switch_small.yaml"):
-        assert str(load_scenario(name).path).endswith("scenarios/problems_switch_small.yaml")
+        path = load_scenario(name).path  # inside the package; in a clone, a link to the top-level scenarios/
+        assert path.parent.name == "shipped" and path.resolve() == SHIPPED_FILE.resolve()
     (tmp_path / "problems_switch_small.yaml").write_text("name: mine\nsegments: [{name: a, problems: {m: 20}, frames: 2}]\n")
     assert load_scenario("problems_switch_small.yaml").name == "mine"  # a file of that name here comes first
     with pytest.raises(ValueError, match="no_such_scenario"):
@@ -89,6 +94,7 @@ def test_markdown_table_gives_the_t_interval_over_seeds_and_a_single_seed_alone(
             for s, r in enumerate([0.5, 0.7, 0.9])]
     runs.append({"learner": "b", "seed": 0, "recovery": 0.25, "accuracy": 0.5, "macro_f1": 0.3, "loss": 2.0, "resets": 0})
     table = Comparison("s", 5, [3], runs).markdown().splitlines()
-    half = scipy.stats.t.ppf(0.975, 2) * np.std([0.5, 0.7, 0.9], ddof=1) / np.sqrt(3)
-    assert table[2] == f"| a | 0.700 ± {half:.3f} | 0.600 ± 0.000 | 0.400 ± 0.000 | 3.0 | 1.0 |"
-    assert table[3] == "| b | 0.250 | 0.500 | 0.300 | 2.0 | 0.0 |"
+    low, high = scipy.stats.t.interval(0.95, 2, loc=0.7, scale=scipy.stats.sem([0.5, 0.7, 0.9]))
+    assert table[0] == "s: mean ± 95 % CI (t) over n = 1/3 seeds"
+    assert table[4] == f"| a | 0.700 ± {(high - low) / 2:.3f} | 0.600 ± 0.000 | 0.400 ± 0.000 | 3.0 ± 0.0 | 1.0 |"
+    assert table[5] == "| b | 0.250 | 0.500 | 0.300 | 2.0 | 0.0 |"

@@ -3,9 +3,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cqp_env.commands import add_kitti_option, add_worlds_option, parse_overrides, scenario_for_run
+from cqp_env.commands import add_cache_option, add_kitti_option, add_seeds_option, add_worlds_option, parse_overrides, scenario_for_run
 from cqp_env.oracle import OracleBudget, write_oracle_file
-from cqp_env.runs.runner import learner_slug
+from cqp_env.runs.runner import frames_cache, learner_slug
 from cqp_env.scenarios import load_scenario
 
 HELP = "fit the hindsight oracle (best fixed Θ from ground truth) and the loss oracle per segment; resumable"
@@ -14,14 +14,14 @@ HELP = "fit the hindsight oracle (best fixed Θ from ground truth) and the loss 
 def configure(parser):
     parser.add_argument("scenario", help="scenario YAML file")
     parser.add_argument("--out", required=True, help="results folder (the one `run` and `sweep` write)")
-    parser.add_argument("--seed", action="append", type=int, help="run seed (repeatable); default: the scenario's seeds")
+    add_seeds_option(parser)
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override an env option, as for `run` (the file is named after the overrides)")
     parser.add_argument("--budget", action="append", default=[], metavar="KEY=VALUE",
                         help="change the search budget (cqp_env.oracle.OracleBudget: fit_frames, batch, steps, "
                              "checkpoints, restarts, spread, lr, reg), e.g. --budget steps=100")
     parser.add_argument("--force", action="store_true", help="refit even when the oracle file exists")
-    parser.add_argument("--cache", help="folder for prepared frames (default OUT/.cache)")
+    add_cache_option(parser)
     add_worlds_option(parser)
     add_kitti_option(parser)
 
@@ -39,13 +39,13 @@ def run(args) -> int:
     except TypeError as error:
         raise ValueError(f"--budget: {error}") from None
     loaded = load_scenario(args.scenario)
-    for seed in args.seed if args.seed is not None else loaded.seeds:
+    for seed in args.seeds if args.seeds is not None else loaded.seeds:
         scenario = scenario_for_run(loaded, seed, args.worlds, args.out)  # as `run` runs it
         path = oracle_path(args.out, scenario.name, seed, overrides)
         if path.exists() and not args.force:
             print(f"{path}: exists, skipped (--force refits)")
             continue
-        result = write_oracle_file(path, scenario, seed, overrides, cache_dir=args.cache or Path(args.out) / ".cache",
+        result = write_oracle_file(path, scenario, seed, overrides, cache_dir=frames_cache(args.out, args.cache),
                                    budget=budget)
         for segment in result["segments"]:
             print(f"{scenario.name} seed {seed} {segment['name']:<16} frozen {segment['frozen']['accuracy']:.4f}  "

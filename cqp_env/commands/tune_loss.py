@@ -3,10 +3,11 @@ with `--learner NAME --loss LOSS`, the same budget for one learner's own rate un
 from __future__ import annotations
 
 import shlex
-
 import sys
+from pathlib import Path
 
-from cqp_env.commands import add_kitti_option
+from cqp_env.commands import add_cache_option, add_kitti_option, add_repeatable_option
+from cqp_env.runs.runner import frames_cache
 from cqp_env.runs.tune_loss import LearnerSearch, tune
 
 HELP = ("search the loss weights and adagrad-reset's lr, delta, v on training worlds (Optuna TPE, resumable), "
@@ -30,11 +31,24 @@ def configure(parser):
     parser.add_argument("--sampler-seed", type=int, default=0, help="seed of the TPE sampler (default 0)")
 
 
+def search_cache(args) -> Path:
+    """The searches' frames cache: --cache, else $CQP_ENV_CACHE, else .cache in the folder of --out."""
+    out = Path(args.out)
+    return frames_cache(out if out.suffix == "" else out.parent, args.cache)
+
+
+def training_scenarios(args) -> list:
+    """The searches' training scenarios, which `--scenario` / `--scenarios` must name."""
+    if not args.scenarios:
+        raise ValueError("name the training scenarios with --scenario FILE (repeatable) or --scenarios FILE ...")
+    return args.scenarios
+
+
 def add_search_options(parser, choose: str, score: str):
     """The options every search on training worlds takes: scenarios, workers, choosing and held-out run seeds,
     the frame cache and the KITTI root."""
-    parser.add_argument("--scenario", action="append", required=True, metavar="TRAINING_SCENARIO",
-                        help="training scenario YAML (repeatable), e.g. scenarios/training/drives_switch.yaml")
+    add_repeatable_option(parser, "scenario", "scenarios", "training scenario YAMLs, e.g. "
+                          "scenarios/training/drives_switch.yaml; required", metavar="TRAINING_SCENARIO")
     parser.add_argument("--workers", type=int, default=2, help="trials evaluated at once (default 2)")
     first, last = (int(k) for k in choose.split("-"))
     parser.add_argument("--choose", default=choose, metavar="K-K",
@@ -44,7 +58,7 @@ def add_search_options(parser, choose: str, score: str):
     parser.add_argument("--score", default=score, metavar="K-K",
                         help=f"held-out run seeds the choice is scored on (default {score}: worlds "
                              f"{1000 + 10 * first}-{1000 + 10 * last + 9})")
-    parser.add_argument("--cache", help="folder for prepared frames (default $CQP_ENV_CACHE or ~/.cache/cqp-env)")
+    add_cache_option(parser, "the folder of --out")
     add_kitti_option(parser)
 
 
@@ -53,8 +67,8 @@ def run(args) -> int:
         raise ValueError("--learner and --loss go together (a learner's own rate under a fixed loss)")
     search = LearnerSearch(args.learner, args.loss) if args.learner else None
     command = "cqp-env tune-loss " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if sys.argv[1:2] == ["tune-loss"] else ""
-    record = tune(args.scenario, args.out, args.trials, args.workers, seed_range(args.choose, "--choose"),
-                  seed_range(args.score, "--score"), worlds=args.worlds, cache_dir=args.cache, command=command,
+    record = tune(training_scenarios(args), args.out, args.trials, args.workers, seed_range(args.choose, "--choose"),
+                  seed_range(args.score, "--score"), worlds=args.worlds, cache_dir=search_cache(args), command=command,
                   sampler_seed=args.sampler_seed, timeout=args.timeout, search=search)
     start = "defaults" if search else "thesis"
     held = record["held_out_score"]
