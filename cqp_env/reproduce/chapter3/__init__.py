@@ -9,8 +9,6 @@ interrupted run resumes where it stopped.
 from __future__ import annotations
 
 import dataclasses
-import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,6 +26,7 @@ from cqp_env.reproduce.chapter3 import figures, tables
 from cqp_env.reproduce.chapter3.energy import frame_comparison, tiny_problems, tiny_study
 from cqp_env.reproduce.chapter3.summary import class_rows, macro_row, metric_row, world_scores
 from cqp_env.reproduce.chapter3.worlds import world_frames
+from cqp_env.reproduce.files import write_item
 
 ALL_METHODS = tuple(METHODS)  # the table's seven and `map`
 
@@ -59,24 +58,6 @@ class Chapter3Config:
 FULL = Chapter3Config()
 QUICK = Chapter3Config(run_seeds=(0, 1), training_seeds=(4,), length=1, every=1, training_every=1, grid=(1.0, 0.0625),
                        tiny_problems=6, figure_sizes=(50, 200), figure_repeats=1, general_budget=2.0)
-
-
-def json_safe(value):
-    """`value` with every NaN or infinite float replaced by None (JSON has neither)."""
-    if isinstance(value, dict):
-        return {k: json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_safe(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
-def write_item(folder: Path, name: str, payload: dict | None = None, markdown: str | None = None):
-    if payload is not None:
-        write_text_atomic(folder / f"{name}.json", json.dumps(json_safe(payload), indent=1, allow_nan=False))
-    if markdown is not None:
-        write_text_atomic(folder / f"{name}.md", markdown + "\n")
 
 
 def reproduce(out, config: Chapter3Config = FULL, cache_dir=None, progress: bool = True, workers: int = 2) -> str:

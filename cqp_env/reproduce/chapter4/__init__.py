@@ -20,7 +20,7 @@ from pathlib import Path
 from cqp_env.oracle import OracleBudget
 from cqp_env.reproduce.chapter4 import items
 from cqp_env.reproduce.chapter4.runs import Runs, cut_scenario, env_options, read_oracles, read_runs
-from cqp_env.reproduce.chapter3 import json_safe, write_item  # a table's JSON (NaN as null) and Markdown, atomically
+from cqp_env.reproduce.files import json_safe, write_item
 from cqp_env.reproduce.chapter4.thesis import FIGURES
 from cqp_env.scenarios import SHIPPED_DIR, WORLD_RANGES, load_scenario
 from cqp_env.core.storage import write_text_atomic
