@@ -177,6 +177,14 @@ def test_imports_inside_functions_only_defer_heavy_libraries():
     assert found == [], "move these imports to the top of their modules (or add a heavy library to HEAVY)"
 
 
+def test_a_module_deferring_imports_says_why_once_near_its_top_imports():
+    known = modules("cqp_env") | modules("learners")
+    silent = [str(path.relative_to(REPO)) for package in ("cqp_env", "learners") for name, path in modules(package).items()
+              if inner_imports(path, name, known)
+              and sum(line.startswith("# ") and "imported inside" in line for line in path.read_text().splitlines()) != 1]
+    assert silent == [], "say once, in a comment beside the top imports, what is imported inside functions and why"
+
+
 def test_the_modules_deferred_as_heavy_do_load_a_heavy_library():
     for module, library in HEAVY_MODULES.items():
         code = f"import sys, {module}; sys.exit(0 if {library!r} in sys.modules else 1)"

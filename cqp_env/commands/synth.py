@@ -1,6 +1,8 @@
 """`cqp-env synth`: simulate a drive and write it in the KITTI raw layout (resumes an interrupted run)."""
 from __future__ import annotations
 
+# the simulated world is imported inside `run`: it loads open3d, which takes seconds, and `cqp-env --help` must not pay for it
+
 HELP = "simulate a drive of a scene profile and write it as a KITTI raw drive (with semantic/ ground truth)"
 
 

@@ -12,6 +12,7 @@ from cqp_env.perception.pipeline import model_sets
 from cqp_env.perception.plda import PLDA
 from cqp_env.sources import SourceSpecError, open_source
 from cqp_env.core.storage import write_text_atomic
+# training is imported inside `run`: it loads torch, which takes seconds, and `cqp-env --help` must not pay for it
 
 HELP = "train the pLDA superpixel classifier (Table 3.1 features) on labelled frames"
 

@@ -11,6 +11,7 @@ from cqp_env.commands.train import provenance
 from cqp_env.perception.pipeline import model_sets
 from cqp_env.sources import SourceSpecError, open_source
 from cqp_env.core.storage import write_text_atomic
+# training and torch are imported inside `run`: torch takes seconds to load and `cqp-env --help` must not pay for it
 
 HELP = "train the foreground FCN (pedestrians/cyclists, vehicles) on labelled frames and write fcn.npz"
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from cqp_env.core.classes import CLASS_NAMES, N_CLASSES, UNKNOWN, UNLABELLED
+# scipy.stats is imported inside `student_interval`: it is slow to load and most users of the metrics never need it
 
 MACRO_CLASSES = tuple(c for c in range(N_CLASSES) if c != UNKNOWN)
 PER_CLASS = ("precision", "recall", "accuracy", "f1")
@@ -113,7 +114,7 @@ def mean_interval(values) -> tuple[float, float]:
 def student_interval(values) -> tuple[float, float]:
     """Mean and half-width of Student's t 95 % interval of the mean (0 for one value): for a handful of worlds,
     where the normal interval of `mean_interval` is too narrow (t₀.₉₇₅ = 2.78 at five worlds, not 1.96)."""
-    from scipy.stats import t  # noqa: PLC0415
+    from scipy.stats import t
 
     values = np.asarray(values, dtype=np.float64)
     n = len(values)

@@ -25,6 +25,7 @@ from cqp_env.crf.random_problem import random_problem
 from cqp_env.crf.reduction import reduce_problem
 from cqp_env.crf.solve import solve
 from cqp_env.core.storage import atomic_open, write_bytes_atomic
+# matplotlib is imported inside the plotting function: it is slow to load and the comparison's numbers need none of it
 
 METHODS = ("cqp", "cqp+reduction", "qp", "lbp", "icm", "mcmc", "hop")
 GENERAL = "slsqp"

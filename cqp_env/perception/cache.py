@@ -27,6 +27,7 @@ from cqp_env.core.problem import FrameProblem, ProblemError
 from cqp_env.sources.spec import SourceSpec, open_source
 from cqp_env.core.storage import write_text_atomic
 from cqp_env.core.workers import ignore_interrupts
+# torch is imported inside the worker set-up: it takes seconds to load and `cqp-env --help` must not pay for it
 
 MANIFEST = "manifest.json"
 FRAME_FILE = "frame_{:06d}.npz"

@@ -20,6 +20,7 @@ from cqp_env.core.classes import PEDESTRIAN, VEHICLE
 from cqp_env.perception.superpixels import superpixel_majority
 from cqp_env.perception.threads import torch_threads
 from cqp_env.core.storage import load_npz, save_npz
+# torchvision is imported inside TorchvisionFCN: it is optional, slow to load, and only that model needs it
 
 # network output channel -> FrameProblem.fcn value
 OUTPUT_CLASSES = np.array([-1, PEDESTRIAN, VEHICLE], dtype=np.int8)

@@ -30,6 +30,8 @@ from cqp_env.perception.superpixels import slic_superpixels, superpixel_centroid
 from cqp_env.perception.threads import blas_threads
 from cqp_env.perception.unary import fuse_unaries
 from cqp_env.core.problem import FrameProblem
+# the models (fcn: torch, plda: scikit-learn) are imported inside the functions that use them: they take seconds
+# to load and `cqp-env --help` must not pay for it
 
 PIPELINE_VERSION = 2  # bump when a change alters the problems built from the same settings (2: OpenCV SLIC, numpy RANSAC)
 
@@ -166,7 +168,7 @@ def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels)
     RANSAC's one-thread BLAS limit holds for the whole process while it runs, so frames are prepared in
     parallel by processes (cache.prepare_source), not by threads of one process.
     """
-    from cqp_env.perception.fcn import superpixel_vote  # torch: imported once the models are loaded
+    from cqp_env.perception.fcn import superpixel_vote
 
     timings = {}
     clock = time.perf_counter()

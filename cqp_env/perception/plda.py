@@ -12,6 +12,7 @@ import numpy as np
 
 from cqp_env.core.classes import N_CLASSES
 from cqp_env.core.storage import load_npz, save_npz
+# scikit-learn is imported inside `fit`: it is slow to load and a loaded model predicts with numpy alone
 
 ABSENT_PROBABILITY = 1e-6
 SOLVERS = ("lsqr", "eigen", "svd")

@@ -10,6 +10,7 @@ from __future__ import annotations
 from contextlib import contextmanager
 
 from threadpoolctl import ThreadpoolController
+# torch is imported inside `torch_threads`: it takes seconds to load and `cqp-env --help` must not pay for it
 
 _BLAS = {}
 

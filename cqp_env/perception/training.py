@@ -11,6 +11,8 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+import torch
+from torch.nn import functional as F
 from tqdm import tqdm
 
 from cqp_env.core.classes import N_CLASSES, PEDESTRIAN, UNLABELLED, VEHICLE
@@ -170,8 +172,6 @@ def _random_crops(images, targets, index, crop, rng):
 
 
 def _checkpoint_state(model, optimizer, epoch, settings):
-    import torch
-
     arrays = {f"state/{k}": v.detach().cpu().numpy() for k, v in model.net.state_dict().items()}
     for index, state in optimizer.state_dict()["state"].items():
         for name, value in state.items():
@@ -182,8 +182,6 @@ def _checkpoint_state(model, optimizer, epoch, settings):
 
 
 def _restore_checkpoint(path, model, optimizer, settings):
-    import torch
-
     data = load_npz(path, "FCN checkpoint", ("settings", "epoch"))
     if str(data["settings"]) != json.dumps(settings, sort_keys=True):
         raise ValueError(f"{path}: checkpoint was written with other settings ({data['settings']}); "
@@ -207,9 +205,6 @@ def train_fcn(images, targets, epochs=30, batch_size=8, crop=(160, 320), lr=3e-3
     images/targets come from fcn_training_data at the same `scale`. With `checkpoint` (a .npz path)
     the state is saved after every epoch and training resumes from it.
     """
-    import torch
-    from torch.nn import functional as F
-
     if epochs < 1 or batch_size < 1:
         raise ValueError(f"epochs and batch_size must be ≥ 1, got {epochs} and {batch_size}")
     settings = {"epochs": epochs, "batch_size": batch_size, "crop": list(crop), "lr": lr, "scale": scale,

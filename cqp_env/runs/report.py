@@ -21,6 +21,7 @@ from cqp_env.core.classes import CLASS_NAMES, N_CLASSES
 from cqp_env.core.metrics import student_interval
 from cqp_env.runs.runner import learner_slug, read_csv
 from cqp_env.core.storage import atomic_open, write_text_atomic
+# matplotlib is imported inside the plotting functions: it is slow to load and the tables need none of it
 
 ORACLE_PREFIX = "oracle__"  # oracle files (cqp-env oracle) lie beside the runs: <scenario>/oracle[__k=v]__seed<k>.json
 UNARY_COLUMNS = [f"theta_{i}" for i in range(N_CLASSES)]
@@ -67,7 +68,7 @@ def learner_colours(labels) -> dict:
     """One colour per learner label, the same in every plot of every report: a registered learner's plain
     name keeps its place in `learners.available()`, any other label (hyperparameters, env overrides) takes a
     colour from a hash of its text."""
-    from matplotlib import colormaps  # noqa: PLC0415
+    from matplotlib import colormaps
 
     palette = colormaps["tab20"].colors
     names = learners.available()
@@ -159,7 +160,7 @@ def regret_table(learners: dict, oracles: dict) -> str:
 
 def plot_regret(learners: dict, oracles: dict, switches, path):
     """Cumulative regret to the oracle over frames (mean over seeds), one line per learner."""
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     colours = learner_colours(learners)
     fig, ax = plt.subplots(figsize=(11, 4))
@@ -185,7 +186,7 @@ def _mean_over_seeds(runs, column):
 
 def plot_accuracy(learners: dict, switches, path):
     """Figure 4.2: overall accuracy per frame, and on superpixels with / without reference labels."""
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     panels = (("accuracy", "overall"), ("accuracy_referenced", "with reference labels"),
               ("accuracy_unreferenced", "without reference labels"))
@@ -205,7 +206,7 @@ def plot_accuracy(learners: dict, switches, path):
 
 def plot_theta(learner: str, runs, switches, path):
     """Figure 4.8: unary and on-diagonal pairwise weights of Θ over time (first seed), switches marked."""
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     frames = runs[0][1]["frame"]
     fig, axes = plt.subplots(2, 1, figsize=(11, 6), sharex=True)
@@ -221,7 +222,7 @@ def plot_theta(learner: str, runs, switches, path):
 
 def plot_recovery(learners: dict, switches, recovery_frames, path):
     """Figure 4.9: accuracy over the first frames after each switch (mean over switches and seeds)."""
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     colours = learner_colours(learners)
     fig, ax = plt.subplots(figsize=(8, 4))
@@ -245,7 +246,7 @@ def plot_recovery(learners: dict, switches, recovery_frames, path):
 def _save_plot(fig, legend_axes, path, legend_size=8):
     """The legend right of `legend_axes`, then the figure as a PNG written atomically (a report never leaves a
     half-written plot), and closed."""
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     legend_axes.legend(fontsize=legend_size, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
@@ -264,7 +265,7 @@ def _mark_switches(ax, switches):
 
 def write_report(results_dir, metrics=None) -> str:
     """Write report.md and the plots into each scenario's folder; return the tables as Markdown."""
-    import matplotlib  # noqa: PLC0415
+    import matplotlib
 
     matplotlib.use("Agg")
     results_dir = Path(results_dir)

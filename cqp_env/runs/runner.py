@@ -34,6 +34,7 @@ from cqp_env.scenarios import load_scenario
 from cqp_env.core.storage import write_text_atomic
 from cqp_env.online.scenario_frames import ScenarioFrames, StandInWarning
 from cqp_env.core.workers import ignore_interrupts
+# torch and ray are imported inside the functions that use them: each takes seconds to load and `cqp-env --help` must not pay for it
 
 FRAME_COLUMNS = ("frame", "segment", "switch", "after_switch", "frames_since_switch", "loss", "segment_time",
                  "grad_time", "learner_resets")
@@ -280,7 +281,7 @@ def prepare_scenarios(scenarios, out_dir, cache_dir=None):
 def _run_task(task: RunTask) -> str:
     """Worker entry point: one thread for torch, BLAS and OpenMP per process (the pool is the parallelism,
     and the same thread count everywhere keeps floating-point sums, hence results, identical)."""
-    import torch  # noqa: PLC0415
+    import torch
 
     torch.set_num_threads(1)
     with threadpool_limits(limits=1), warnings.catch_warnings():
@@ -330,7 +331,7 @@ def _run_pool(context, workers: int, todo, bar):
 
 
 def _sweep_ray(todo, workers, address, bar):
-    import ray  # noqa: PLC0415
+    import ray
 
     started_here = not ray.is_initialized()
     if started_here:

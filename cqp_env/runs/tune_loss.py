@@ -49,6 +49,7 @@ from cqp_env.core.storage import write_text_atomic
 import learners
 from cqp_env.online.env import SegmentationStream
 from cqp_env.runs.runner import run_episode
+# optuna and torch are imported inside the functions that use them: each takes seconds to load and `cqp-env --help` must not pay for it
 
 SEARCHED_CLASSES = CLASS_NAMES[:-1]  # `unknown` keeps weight 0
 RANGES = {"alpha": (0.0, 10.0), "lam": (0.0, 5.0), "reg": (1e-3, 10.0), "lr": (3e-3, 0.5),
@@ -193,7 +194,7 @@ def tune(paths, out, trials: int, workers: int = 2, choose=CHOOSE_SEEDS, held_ou
     """Run (or resume) `search` (default LossSearch) to `trials` finished trials (or until `timeout` seconds
     have passed, when no new trial starts), score the best on the held-out seeds and write `out` — the loss
     file, or for a LearnerSearch the learner's chosen spec — with the search record; returns the record."""
-    import optuna  # noqa: PLC0415
+    import optuna
 
     if int(trials) < 1 or int(workers) < 1:
         raise ValueError(f"trials and workers must be ≥ 1, got trials={trials!r}, workers={workers!r}")
@@ -226,9 +227,9 @@ def tune(paths, out, trials: int, workers: int = 2, choose=CHOOSE_SEEDS, held_ou
 
 def _study(out: Path, scenarios, choose, sampler_seed: int, search):
     """The study in `<out>.journal`, created or resumed; a journal of another search is an error."""
-    import optuna  # noqa: PLC0415
-    from optuna.storages import JournalStorage  # noqa: PLC0415
-    from optuna.storages.journal import JournalFileBackend  # noqa: PLC0415
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
@@ -254,7 +255,7 @@ def _study(out: Path, scenarios, choose, sampler_seed: int, search):
 def _search(study, pool, search, scenarios, choose, trials, workers, cache_dir, timeout, progress):
     """Ask, evaluate on the pool (up to `workers` trials at once) and tell, until `trials` trials are complete
     or `timeout` seconds have passed (trials already started are finished)."""
-    from optuna.trial import TrialState  # noqa: PLC0415
+    from optuna.trial import TrialState
 
     deadline = time.monotonic() + timeout if timeout is not None else float("inf")
     done = len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
@@ -284,8 +285,8 @@ def _search(study, pool, search, scenarios, choose, trials, workers, cache_dir, 
 
 def _record(study, search, scenarios, choose, held_out, scores, tuned: Setting, command, sampler_seed) -> dict:
     """The loss file's provenance: how the weights were found and how they scored."""
-    import optuna  # noqa: PLC0415
-    from optuna.trial import TrialState  # noqa: PLC0415
+    import optuna
+    from optuna.trial import TrialState
 
     def world_seeds(seeds):
         return {s.name: [list(s.world_seeds(k)) for k in seeds] for s in scenarios}
@@ -325,7 +326,7 @@ def _space(distribution) -> list:
 
 def _one_thread():
     """Pool worker set-up: one thread for torch and BLAS (the pool is the parallelism)."""
-    import torch  # noqa: PLC0415
+    import torch
 
     torch.set_num_threads(1)
     threadpool_limits(limits=1)  # stays in force: the limiter is never restored in this process

@@ -28,6 +28,8 @@ from urllib.parse import parse_qsl
 
 from cqp_env.sources.frame import Frame
 from cqp_env.sources.kitti import DRIVE_NAME, KittiFormatError, LabelledImages, ObjectDataset, OdometrySequence, RawDrive
+# the simulated world is imported inside the functions that use it: it loads open3d, which takes seconds, and
+# `cqp-env --help` must not pay for it
 
 KINDS = ("kitti", "prepared", "synthetic")
 KITTI_OPTIONS = ("pixel_labels",)  # options of a kitti: spec, in canonical order; only odometry sequences take one
@@ -127,8 +129,8 @@ class SourceSpec:
         """The Profile a synthetic spec names, with the overlays of its `shift` applied in order. It is read once
         per spec and kept with it (`with_options` passes it on), so that a scenario's profiles are read when the
         scenario is loaded and not again by its runs, its run keys or the sources it opens."""
-        from cqp_env.sources.synthetic import ProfileError, load_profile  # noqa: PLC0415 - the world is heavy
-        from cqp_env.sources.synthetic.overlays import shifted  # noqa: PLC0415
+        from cqp_env.sources.synthetic import ProfileError, load_profile
+        from cqp_env.sources.synthetic.overlays import shifted
 
         if "_profile" not in self.__dict__:
             try:
@@ -187,7 +189,7 @@ def _parse_number(text: str, key: str, value: str):
 
 def _parse_shift(text: str, value: str) -> tuple:
     """`NAME:SEVERITY[,NAME:SEVERITY…]` -> ((name, severity), …), names among the overlays, severities in [0, 1]."""
-    from cqp_env.sources.synthetic.overlays import OVERLAYS  # noqa: PLC0415 - the world is heavy
+    from cqp_env.sources.synthetic.overlays import OVERLAYS
 
     shift = []
     for part in value.split(","):
@@ -221,7 +223,7 @@ class SyntheticSource:
     has_scans = True
 
     def __init__(self, spec):
-        from cqp_env.sources.synthetic import SyntheticDrive  # noqa: PLC0415
+        from cqp_env.sources.synthetic import SyntheticDrive
 
         spec = SourceSpec.parse(spec)
         # the canonical spec with every option but an empty shift written out

@@ -16,6 +16,7 @@ from cqp_env.crf.compare import run_and_report
 from cqp_env.crf.cqp import coefficients, fixed_point_step, initial_mu, relaxed_value
 from cqp_env.crf.reduction import reduce_problem
 from cqp_env.reproduce.chapter3.energy import size_accuracy
+# matplotlib is imported inside the figure functions (see reproduce/plots.py): it is slow to load and the tables need none of it
 
 FIGURE_3_9_ITERATIONS = (0, 1, 2, 3, 4, 5, 6, 7, 8)  # the thesis shows iterations up to the 8th, then the last
 
@@ -52,7 +53,7 @@ def painted(problem, labels) -> np.ndarray:
 
 def figure_3_9(problem, trace: Trace, image, path, caption: str) -> Path:
     """The camera image, the ground truth, and CQP's labelling at iterations 0 (unaries), 1…8 and the last."""
-    from matplotlib.patches import Patch  # noqa: PLC0415
+    from matplotlib.patches import Patch
 
     plt = pyplot()
     last = len(trace.labels) - 1

@@ -24,6 +24,7 @@ from cqp_env.core.storage import write_text_atomic
 from cqp_env.online.scenario_frames import StandInWarning
 from cqp_env.online.scenario_frames import ScenarioFrames
 from cqp_env.oracle import write_oracle_file
+# torch is imported inside the oracle worker: it takes seconds to load and `cqp-env --help` must not pay for it
 
 WORLDS = "evaluation"
 
@@ -92,7 +93,7 @@ ORACLE_LOSS = "thesis"  # the oracle is fitted from ground truth: its Θ and acc
 
 def _fit_oracle(job) -> str:
     """Worker: the oracle file of one cut scenario and run seed (one thread for torch and BLAS)."""
-    import torch  # noqa: PLC0415
+    import torch
 
     scenario, seed, out, budget = job
     torch.set_num_threads(1)
