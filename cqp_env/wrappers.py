@@ -66,11 +66,11 @@ import numpy as np
 from gymnasium import spaces
 
 import learners
+from cqp_env.online.env import BIG
 
 OBSERVATION_KEYS = ("loss", "loss_trend", "grad_norm", "window_end", "switch", "after_switch",
                     "reference_share", "unary_confidence", "progress")
 REWARDS = ("loss", "accuracy")
-BIG = float(np.finfo(np.float32).max)
 _LOW = np.array([-BIG, -BIG, 0, 0, 0, 0, 0, 0, 0], dtype=np.float32)
 _HIGH = np.array([BIG, BIG, BIG, 1, 1, 1, 1, 1, 1], dtype=np.float32)
 

@@ -10,6 +10,7 @@ from pathlib import Path
 import yaml
 
 from cqp_env.commands.oracle import oracle_path
+from cqp_env.online.scenario_frames import results_cache_dir
 from cqp_env.oracle import OracleBudget, write_oracle_file
 from cqp_env.perception.pipeline import PerceptionModels
 from cqp_env.reproduce.chapter4.leaderboard import headroom, winner_sentence
@@ -63,7 +64,7 @@ def _oracle(scenario, out) -> dict:
     spec = load_scenario(scenario)
     path = oracle_path(out, spec.name, 0)
     if not path.exists():
-        return write_oracle_file(path, spec, 0, cache_dir=Path(out) / ".cache", budget=OracleBudget(**DEMO_ORACLE))
+        return write_oracle_file(path, spec, 0, cache_dir=results_cache_dir(out), budget=OracleBudget(**DEMO_ORACLE))
     return json.loads(path.read_text())
 
 

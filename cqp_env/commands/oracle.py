@@ -4,6 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cqp_env.commands import add_kitti_option, add_worlds_option, parse_overrides, scenario_for_run
+from cqp_env.online.scenario_frames import results_cache_dir
 from cqp_env.oracle import OracleBudget, write_oracle_file
 from cqp_env.runs.runner import learner_slug
 from cqp_env.scenarios import load_scenario
@@ -45,7 +46,7 @@ def run(args) -> int:
         if path.exists() and not args.force:
             print(f"{path}: exists, skipped (--force refits)")
             continue
-        result = write_oracle_file(path, scenario, seed, overrides, cache_dir=args.cache or Path(args.out) / ".cache",
+        result = write_oracle_file(path, scenario, seed, overrides, cache_dir=args.cache or results_cache_dir(args.out),
                                    budget=budget)
         for segment in result["segments"]:
             print(f"{scenario.name} seed {seed} {segment['name']:<16} frozen {segment['frozen']['accuracy']:.4f}  "

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from cqp_env.commands import add_kitti_option
 from cqp_env.crf.loss_file import resolve_loss
+from cqp_env.online.scenario_frames import results_cache_dir
 from cqp_env.reproduce import chapter3, chapter4, index
 
 HELP = ("regenerate the thesis's tables and figures: Chapter 3 (Tables 3.2/3.3, Figures 3.9/3.10/3.12 on "
@@ -47,7 +48,7 @@ def run(args) -> int:
         config = chapter3.QUICK if args.quick else chapter3.FULL
         if args.seeds:
             config = config.with_run_seeds(args.seeds)
-        print(chapter3.reproduce(out / "chapter3", config, cache_dir=args.cache or out / ".cache",
+        print(chapter3.reproduce(out / "chapter3", config, cache_dir=args.cache or results_cache_dir(out),
                                  workers=args.workers))
     if config4 is not None:
         print(chapter4.reproduce(out / "chapter4", config4, backend=args.backend, workers=args.workers))

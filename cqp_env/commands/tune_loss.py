@@ -8,6 +8,7 @@ import sys
 
 from cqp_env.commands import add_kitti_option
 from cqp_env.runs.tune_loss import LearnerSearch, tune
+from cqp_env.scenarios import RANGE_SEGMENTS, range_world_seed
 
 HELP = ("search the loss weights and adagrad-reset's lr, delta, v on training worlds (Optuna TPE, resumable), "
         "score the choice on held-out training worlds and write the loss file")
@@ -39,11 +40,11 @@ def add_search_options(parser, choose: str, score: str):
     first, last = (int(k) for k in choose.split("-"))
     parser.add_argument("--choose", default=choose, metavar="K-K",
                         help=f"run seeds the search chooses on (default {choose}: training worlds "
-                             f"{1000 + 10 * first}-{1000 + 10 * last + 9})")
+                             f"{range_world_seed('training', first)}-{range_world_seed('training', last, RANGE_SEGMENTS - 1)})")
     first, last = (int(k) for k in score.split("-"))
     parser.add_argument("--score", default=score, metavar="K-K",
                         help=f"held-out run seeds the choice is scored on (default {score}: worlds "
-                             f"{1000 + 10 * first}-{1000 + 10 * last + 9})")
+                             f"{range_world_seed('training', first)}-{range_world_seed('training', last, RANGE_SEGMENTS - 1)})")
     parser.add_argument("--cache", help="folder for prepared frames (default $CQP_ENV_CACHE or ~/.cache/cqp-env)")
     add_kitti_option(parser)
 

@@ -209,6 +209,11 @@ def _numeric(value) -> bool:
     return array.dtype.kind in "if"
 
 
+def results_cache_dir(out) -> Path:
+    """Where a command writing its results into OUT caches prepared frames unless told otherwise: OUT/.cache."""
+    return Path(out) / ".cache"
+
+
 def default_cache_dir() -> Path:
     """Where prepared frames are cached unless a run says otherwise: $CQP_ENV_CACHE or ~/.cache/cqp-env."""
     return Path(os.environ.get("CQP_ENV_CACHE", Path.home() / ".cache" / "cqp-env"))

@@ -32,7 +32,7 @@ from cqp_env.online.env import SegmentationStream
 from cqp_env.online.run_key import run_key
 from cqp_env.scenarios import load_scenario
 from cqp_env.core.storage import write_text_atomic
-from cqp_env.online.scenario_frames import ScenarioFrames, StandInWarning
+from cqp_env.online.scenario_frames import ScenarioFrames, StandInWarning, results_cache_dir
 from cqp_env.core.workers import ignore_interrupts
 # torch and ray are imported inside the functions that use them: each takes seconds to load and `cqp-env --help` must not pay for it
 
@@ -117,7 +117,7 @@ def run_one(scenario, learner: str, seed: int, out_dir, env_options=None, cache_
 def _run_setup(scenario, task: RunTask, cache_dir=None):
     """(env, learner, run key) of a task; `scenario` is its loaded Scenario."""
     if cache_dir is None:
-        cache_dir = Path(task.out_dir) / ".cache"
+        cache_dir = results_cache_dir(task.out_dir)
     env = SegmentationStream(scenario, cache_dir=cache_dir, record_timing=True, **dict(task.env_options))
     agent = learners.make_from_spec(task.learner)
     return env, agent, run_key(env, agent, task.seed)
@@ -275,7 +275,7 @@ def sweep_tasks(scenarios, learner_specs, seeds, out_dir, env_options=None) -> l
 def prepare_scenarios(scenarios, out_dir, cache_dir=None):
     """Prepare the frame sources of every scenario once, before workers start (they then only read the cache)."""
     for path in scenarios:
-        ScenarioFrames(load_scenario(path), cache_dir=cache_dir or Path(out_dir) / ".cache").prepare()
+        ScenarioFrames(load_scenario(path), cache_dir=cache_dir or results_cache_dir(out_dir)).prepare()
 
 
 def _run_task(task: RunTask) -> str:

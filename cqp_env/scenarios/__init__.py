@@ -46,13 +46,13 @@ from cqp_env.crf import LossWeights, random_problem
 from cqp_env.crf.loss_file import NAMES, is_named, named_loss
 from cqp_env.core.metrics import SUMMARY_METRICS
 from cqp_env.scenarios.model import (ENV_CHOICES, RANGE_RUN_SEEDS, RANGE_SEGMENTS, WORLD_RANGES, WORLDS, EnvOptionError,
-                                     EnvOptions, Scenario, ScenarioError, Segment)
+                                     EnvOptions, Scenario, ScenarioError, Segment, range_world_seed)
 from cqp_env.scenarios.reader import Reader, read_marked
 from cqp_env.sources.spec import KINDS, SourceSpec, SourceSpecError
 
 __all__ = ["DEFAULT_LEARNERS", "ENV_CHOICES", "RANGE_RUN_SEEDS", "RANGE_SEGMENTS", "SHIPPED_DIR", "WORLDS",
            "WORLD_RANGES", "EnvOptionError", "EnvOptions", "Scenario", "ScenarioError", "Segment", "derived_mapping",
-           "fixed_worlds", "knob_defaults", "load_scenario", "scenario_path"]
+           "fixed_worlds", "knob_defaults", "load_scenario", "range_world_seed", "scenario_path"]
 
 SEGMENT_KEYS = {"name", "source", "stand_in", "problems", "frames", "seed", "join"}
 TOP_KEYS = {"name", "description", "segments", "env", "learners", "seeds", "metrics", "recovery_frames", "worlds"}

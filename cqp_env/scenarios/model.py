@@ -16,6 +16,11 @@ WORLDS = ("fixed", *WORLD_RANGES)
 RANGE_SEGMENTS, RANGE_RUN_SEEDS = 10, 100  # base + 10·k + i stays inside its range of 1000 seeds
 
 
+def range_world_seed(worlds: str, run_seed: int, segment: int = 0) -> int:
+    """The world seed of segment i for run seed k in the range `worlds`: base + 10·k + i."""
+    return WORLD_RANGES[worlds] + RANGE_SEGMENTS * int(run_seed) + int(segment)
+
+
 class ScenarioError(ValueError):
     """A scenario is malformed; the message names file, line, key path and the offending value."""
 
@@ -121,7 +126,7 @@ class Scenario:
         if run_seed is None or not 0 <= int(run_seed) < RANGE_RUN_SEEDS:
             raise ValueError(f"scenario {self.name!r} takes its worlds from the {self.worlds} range: it needs a run "
                              f"seed in 0..{RANGE_RUN_SEEDS - 1}, got {run_seed!r}")
-        return tuple(WORLD_RANGES[self.worlds] + 10 * int(run_seed) + i for i in range(len(self.segments)))
+        return tuple(range_world_seed(self.worlds, run_seed, i) for i in range(len(self.segments)))
 
     def switch_frames(self) -> list:
         """Stream index of the first frame of every segment after the first (where a switch starts)."""

@@ -20,6 +20,7 @@ from cqp_env.reproduce.chapter3.thesis import TABLE_3_2
 from cqp_env.reproduce.chapter3.inference import METHODS, PAIRWISE, TABLE_METHODS, Unit, run_units, theta_for
 from cqp_env.reproduce.chapter3.worlds import TEST_DRIVES, TRAINING_DRIVES, UNARIES, World
 from cqp_env.core.storage import write_text_atomic
+from cqp_env.online.scenario_frames import results_cache_dir
 from cqp_env.online.source_problems import SourceProblems
 from cqp_env.reproduce.chapter3 import figures
 from cqp_env.reproduce.chapter3 import figures, tables
@@ -64,7 +65,7 @@ def reproduce(out, config: Chapter3Config = FULL, cache_dir=None, progress: bool
     """Compute and write everything of Chapter 3 under `out` (`workers` processes); return the tables as Markdown."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    cache_dir = Path(cache_dir) if cache_dir is not None else out / ".cache"
+    cache_dir = Path(cache_dir) if cache_dir is not None else results_cache_dir(out)
     store = out / ".worlds"
     training = [World(d, "training", k) for d in config.training_drives for k in config.training_seeds]
     evaluation = [World(d, "evaluation", k) for d in config.drives for k in config.run_seeds]

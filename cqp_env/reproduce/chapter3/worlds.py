@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from cqp_env.scenarios import WORLD_RANGES
+from cqp_env.scenarios import RANGE_RUN_SEEDS, range_world_seed
 from cqp_env.online.source_problems import SourceProblems
 
 TEST_DRIVES = ("0093", "0095", "0021", "0059", "0043")  # §3.4's validation drives
@@ -26,13 +26,13 @@ class World:
     def __post_init__(self):
         if self.split not in ("training", "evaluation"):
             raise ValueError(f"world split must be 'training' or 'evaluation', got {self.split!r}")
-        if not 0 <= int(self.run_seed) < 100:
-            raise ValueError(f"run seed must lie in 0..99 (one world range), got {self.run_seed!r}")
+        if not 0 <= int(self.run_seed) < RANGE_RUN_SEEDS:
+            raise ValueError(f"run seed must lie in 0..{RANGE_RUN_SEEDS - 1} (one world range), got {self.run_seed!r}")
 
     @property
     def seed(self) -> int:
         """The world seed."""
-        return WORLD_RANGES[self.split] + 10 * int(self.run_seed)
+        return range_world_seed(self.split, self.run_seed)
 
     @property
     def spec(self) -> str:

@@ -22,7 +22,7 @@ from cqp_env.reproduce.chapter4 import items
 from cqp_env.reproduce.chapter4.runs import Runs, cut_scenario, env_options, read_oracles, read_runs
 from cqp_env.reproduce.files import json_safe, write_item
 from cqp_env.reproduce.chapter4.thesis import FIGURES
-from cqp_env.scenarios import SHIPPED_DIR, WORLD_RANGES, load_scenario
+from cqp_env.scenarios import SHIPPED_DIR, load_scenario, range_world_seed
 from cqp_env.core.storage import write_text_atomic
 import learners
 from cqp_env.crf.loss_file import TUNED_PATH
@@ -204,7 +204,6 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
     def oracles(path):
         return read_oracles(path, seeds, runs_dir)
 
-    base = WORLD_RANGES["evaluation"]
     provenance = {"seeds": seeds, "loss_names": list(losses), "note": note,
                   "learners": plan_.roles, "leaderboard_specs": plan_.specs,
                   "config": json_safe(dataclasses.asdict(config)),
@@ -212,7 +211,7 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
 
     def about(scenario, extra="", thesis=True):
         spec = load_scenario(scenario)
-        worlds = {s.name: [base + 10 * k + i for k in seeds] for i, s in enumerate(spec.segments)}
+        worlds = {s.name: [range_world_seed("evaluation", k, i) for k in seeds] for i, s in enumerate(spec.segments)}
         frames = {s.name: s.frames for s in spec.segments}
         return (f"Scenario {spec.name} ({frames} frames), evaluation worlds {worlds} (run seeds {seeds}), B = "
                 f"{spec.env.B}{extra}; mean ± Student-t 95 % over worlds"

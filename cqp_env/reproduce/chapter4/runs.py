@@ -22,7 +22,7 @@ from cqp_env.runs.runner import RunTask, read_csv
 from cqp_env.scenarios import derived_mapping, load_scenario
 from cqp_env.core.storage import write_text_atomic
 from cqp_env.online.scenario_frames import StandInWarning
-from cqp_env.online.scenario_frames import ScenarioFrames
+from cqp_env.online.scenario_frames import ScenarioFrames, results_cache_dir
 from cqp_env.oracle import write_oracle_file
 # torch is imported inside the oracle worker: it takes seconds to load and `cqp-env --help` must not pay for it
 
@@ -85,7 +85,7 @@ def prepare_worlds(scenarios, seeds, out):
     """Prepare the frames of every cut scenario's worlds of every run seed once, before workers start."""
     for path in scenarios:
         for seed in seeds:
-            ScenarioFrames(load_scenario(path), cache_dir=Path(out) / ".cache", run_seed=int(seed)).prepare()
+            ScenarioFrames(load_scenario(path), cache_dir=results_cache_dir(out), run_seed=int(seed)).prepare()
 
 
 ORACLE_LOSS = "thesis"  # the oracle is fitted from ground truth: its Θ and accuracy do not depend on the loss
@@ -100,7 +100,7 @@ def _fit_oracle(job) -> str:
     path = oracle_file(out, scenario, seed)
     with threadpool_limits(limits=1), warnings.catch_warnings():
         warnings.simplefilter("ignore", StandInWarning)  # the main process has told the user while preparing
-        write_oracle_file(path, load_scenario(scenario), seed, {"loss": ORACLE_LOSS}, cache_dir=Path(out) / ".cache",
+        write_oracle_file(path, load_scenario(scenario), seed, {"loss": ORACLE_LOSS}, cache_dir=results_cache_dir(out),
                           budget=budget, progress=False)
     return str(path)
 

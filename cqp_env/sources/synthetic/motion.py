@@ -11,6 +11,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from cqp_env.sources.kitti.odometry import FRAME_RATE
+
 from .actors import BODY_TYPES, CAR_COLOURS, CAR_COLOUR_WEIGHTS, CLOTH_COLOURS, SKIN_COLOURS
 from .layout import LEFT, RIGHT, CrossSection, body_type_weights
 from .meshes import poses as make_poses
@@ -18,7 +20,6 @@ from .profile import Profile
 from .sensors import VELODYNE_HEIGHT
 from .rng import generator
 
-FRAME_RATE = 10.0
 BLOCK = 60.0              # conveyor block length (m)
 VIEW_BEHIND, VIEW_AHEAD = 130.0, 300.0
 
