@@ -1,8 +1,12 @@
 """`cqp-env reproduce --chapter 4` on a tiny problem-level configuration: every file of docs/design.md
 "Result files", the JSON schema, and the intervals, relative accuracy and regret recomputed independently from
 the runs' own files."""
+import builtins
 import csv
+import io
 import json
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,7 +16,9 @@ from cqp_env.oracle import OracleBudget
 from cqp_env.reproduce import chapter4
 from cqp_env.reproduce.index import write_index
 from cqp_env.reproduce.chapter4.leaderboard import winner_sentence
+from cqp_env.reproduce.chapter4.runs import cut_scenario
 from cqp_env.runs.runner import learner_slug
+from cqp_env.scenarios import SHIPPED_DIR, load_scenario
 
 DRIVE = """name: tiny_drive
 segments:
@@ -60,7 +66,22 @@ def reproduced(tmp_path_factory):
         leaderboard_learners=BOARD, final_frames=2, specs_file=_specs_file(root),
         oracle_budget=OracleBudget(fit_frames=3, batch=2, steps=3, checkpoints=1, restarts=0))
     out = root / "out"
-    markdown = chapter4.reproduce(out / "chapter4", config, workers=1, progress=False)
+    records = (out / "chapter4" / ".runs" / ".scenarios").resolve()
+    read_records = []
+    open_ = io.open  # every file read goes through it (Path.read_text too)
+
+    def counting_open(file, *args, **kwargs):
+        mode = args[0] if args else kwargs.get("mode", "r")
+        if isinstance(file, (str, os.PathLike)) and "r" in mode and records in Path(file).resolve().parents:
+            read_records.append(Path(file).name)
+        return open_(file, *args, **kwargs)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(builtins, "open", counting_open)
+        patch.setattr(io, "open", counting_open)
+        markdown = chapter4.reproduce(out / "chapter4", config, workers=1, progress=False)
+    assert sorted(p.name for p in records.glob("*.yaml")) == ["tiny_drive.yaml", "tiny_switch.yaml"]
+    assert read_records == [], "the cut scenarios travel to the runs: their records are never read back"
     write_index(out)
     return out, markdown
 
@@ -184,6 +205,20 @@ def test_a_loss_file_tuned_with_adagrad_reset_runs_online_and_partial_cqp_with_t
     tuned = "adagrad-reset:lr=0.02,delta=0.001,v=5"
     assert chapter4.role_learners(str(path), {"adagrad-reset": tuned, "sgd": "sgd:lr=1"}) == {
         "fixed": "frozen", "online": tuned, "partial": "partial:inner=adagrad-reset,lr=0.02,delta=0.001,v=5"}
+
+
+def test_a_cut_scenario_is_the_scenario_its_record_reads_as(tmp_path):
+    """The cut Scenario that travels to the runs equals what its YAML record would give if it were read."""
+    for name, frames, recovery in (("problems_gradual_small", 4, 3), ("drive_0093_to_0071", 6, 50), ("drive_0093", None, 50)):
+        cut = cut_scenario(SHIPPED_DIR / f"{name}.yaml", tmp_path, frames, recovery)
+        read = load_scenario(cut.path)
+        assert cut.path == tmp_path / f"{read.name}.yaml"
+        assert cut == read and cut.document == read.document and cut.loss == read.loss
+        assert cut.worlds == "evaluation" and cut.recovery_frames == min(recovery, *(s.frames for s in cut.segments))
+        if frames is not None:
+            assert all(s.frames <= frames for s in cut.segments)
+        assert all(s.blend <= max(1, s.frames // 2) for s in cut.segments)
+    assert any(s.blend for s in cut_scenario(SHIPPED_DIR / "problems_gradual_small.yaml", tmp_path, 4).segments)
 
 
 def test_frames_cut_every_segment_and_bound_the_window():

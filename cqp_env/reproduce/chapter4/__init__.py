@@ -22,7 +22,7 @@ from cqp_env.reproduce.chapter4 import items
 from cqp_env.reproduce.chapter4.runs import Runs, cut_scenario, env_options, read_oracles, read_runs
 from cqp_env.reproduce.files import json_safe, write_item
 from cqp_env.reproduce.chapter4.thesis import FIGURES
-from cqp_env.scenarios import SHIPPED_DIR, load_scenario, range_world_seed
+from cqp_env.scenarios import SHIPPED_DIR, Scenario, range_world_seed
 from cqp_env.core.storage import write_text_atomic
 import learners
 from cqp_env.crf.loss_file import TUNED_PATH
@@ -132,9 +132,9 @@ def _path(name) -> str:
 class Plan:
     """The cut scenarios and every group of runs the items read."""
 
-    drives: dict            # drive id -> cut scenario
-    board: dict             # scenario name -> cut scenario (the switch scenario among them)
-    switch: str
+    drives: dict            # drive id -> cut Scenario
+    board: dict             # scenario name -> cut Scenario (the switch scenario among them)
+    switch: Scenario
     runs: dict              # key -> Runs
     specs: dict             # loss -> {learner: spec} the leaderboard runs (board_specs)
     roles: dict             # loss -> {role: spec} of fixed, online and partial CQP (role_learners)
@@ -153,11 +153,10 @@ def plan(config: Chapter4Config, losses, out) -> Plan:
     folder = Path(out) / ".scenarios"
     seeds = tuple(config.run_seeds)
     drives = {d: cut_scenario(_path(p), folder, config.drive_frames) for d, p in config.drives}
-    board = {}
-    for name in dict.fromkeys((config.switch, *config.leaderboard)):
-        path = cut_scenario(_path(name), folder, config.switch_frames, config.recovery_frames)
-        board[load_scenario(path).name] = path
-    switch = board[load_scenario(_path(config.switch)).name]
+    cut = {name: cut_scenario(_path(name), folder, config.switch_frames, config.recovery_frames)
+           for name in dict.fromkeys((config.switch, *config.leaderboard))}
+    board = {scenario.name: scenario for scenario in cut.values()}
+    switch = cut[config.switch]
     runs, all_specs, all_roles = {}, {}, {}
     for loss in losses:
         specs = all_specs[loss] = board_specs(loss, config)
@@ -167,11 +166,11 @@ def plan(config: Chapter4Config, losses, out) -> Plan:
                 runs[("drive", d, role, loss)] = Runs(path, roles[role], env_options(loss), seeds)
         for role in roles:
             runs[("switch", role, loss)] = Runs(switch, roles[role], env_options(loss), seeds)
-        b_path = drives[config.b_drive]
-        own_b = load_scenario(b_path).env.B
+        b_scenario = drives[config.b_drive]
+        own_b = b_scenario.env.B
         for b in config.b_values:
             extra = {} if int(b) == own_b else {"B": int(b)}
-            runs[("B", int(b), loss)] = Runs(b_path, roles["online"], env_options(loss, **extra), seeds)
+            runs[("B", int(b), loss)] = Runs(b_scenario, roles["online"], env_options(loss, **extra), seeds)
         for name, path in board.items():
             for learner, spec in specs.items():
                 runs[("board", name, learner, loss)] = Runs(path, spec, env_options(loss), seeds)
@@ -181,7 +180,8 @@ def plan(config: Chapter4Config, losses, out) -> Plan:
 def run_all(plan_: Plan, config: Chapter4Config, out, backend: str = "local", workers: int = 2, progress=True):
     """Prepare every world's frames once, sweep every run (resumable), then fit the missing oracles."""
     tasks = plan_.tasks(out)
-    prepare_worlds(sorted({t.scenario for t in tasks}), config.run_seeds, out)
+    scenarios = {t.scenario.name: t.scenario for t in tasks}
+    prepare_worlds([scenarios[name] for name in sorted(scenarios)], config.run_seeds, out)
     sweep(tasks, backend=backend, workers=workers, progress=progress)
     fit_oracles([*plan_.drives.values(), *plan_.board.values()], config.run_seeds, out, config.oracle_budget,
                 workers=workers, progress=progress)
@@ -201,16 +201,15 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
     def get(key):
         return read_runs(plan_.runs[key], runs_dir)
 
-    def oracles(path):
-        return read_oracles(path, seeds, runs_dir)
+    def oracles(scenario):
+        return read_oracles(scenario, seeds, runs_dir)
 
     provenance = {"seeds": seeds, "loss_names": list(losses), "note": note,
                   "learners": plan_.roles, "leaderboard_specs": plan_.specs,
                   "config": json_safe(dataclasses.asdict(config)),
                   "interval": "Student-t 95 % over run seeds (one evaluation world each); differences paired by world"}
 
-    def about(scenario, extra="", thesis=True):
-        spec = load_scenario(scenario)
+    def about(spec, extra="", thesis=True):
         worlds = {s.name: [range_world_seed("evaluation", k, i) for k in seeds] for i, s in enumerate(spec.segments)}
         frames = {s.name: s.frames for s in spec.segments}
         return (f"Scenario {spec.name} ({frames} frames), evaluation worlds {worlds} (run seeds {seeds}), B = "
@@ -243,7 +242,7 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
     sections.append(_figure(out, "figure_4_6", "Figure 4.6", data, provenance,
                             "\n".join(f"- {about(p)}" for p in plan_.drives.values())))
 
-    switch_spec = load_scenario(plan_.switch)
+    switch_spec = plan_.switch
     switch, window = switch_spec.switch_frames()[0], switch_spec.recovery_frames
     switch_runs = {loss: {r: get(("switch", r, loss)) for r in LEARNERS} for loss in losses}
     data = items.figure_4_8({loss: by["online"] for loss, by in switch_runs.items()}, switch, window)

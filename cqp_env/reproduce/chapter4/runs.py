@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
@@ -19,7 +19,7 @@ from threadpoolctl import threadpool_limits
 from tqdm.auto import tqdm
 
 from cqp_env.runs.runner import RunTask, read_csv
-from cqp_env.scenarios import derived_mapping, load_scenario
+from cqp_env.scenarios import Scenario, derived_mapping, load_scenario
 from cqp_env.core.storage import write_text_atomic
 from cqp_env.online.scenario_frames import StandInWarning
 from cqp_env.online.scenario_frames import ScenarioFrames, results_cache_dir
@@ -29,35 +29,43 @@ from cqp_env.oracle import write_oracle_file
 WORLDS = "evaluation"
 
 
-def cut_scenario(path, folder, frames=None, recovery_frames=None) -> str:
+def cut_scenario(path, folder, frames=None, recovery_frames=None) -> Scenario:
     """`path` on evaluation worlds, each segment cut to `frames` (None: its own), a gradual join to at most half
-    of it, recovery over at most `recovery_frames`; written to `folder`/<name>.yaml, whose path is returned."""
-    mapping = derived_mapping(path, worlds=WORLDS)
-    for segment in mapping["segments"]:
+    of it, recovery over at most `recovery_frames`. The scenario is read once and the cut one travels to the runs
+    (its loss, profiles and learners resolved with the file); `folder`/<name>.yaml is written as its record,
+    which nothing reads back."""
+    scenario = load_scenario(path)
+    mapping = derived_mapping(scenario, worlds=WORLDS)
+    segments = []
+    for segment, raw in zip(scenario.segments, mapping["segments"]):
         if frames is not None:
-            segment["frames"] = min(int(segment["frames"]), int(frames))
-        join = segment.get("join")
+            raw["frames"] = min(int(raw["frames"]), int(frames))
+        stop = segment.start + int(raw["frames"])
+        join = raw.get("join")
         if isinstance(join, dict) and "gradual" in join:
-            join["gradual"] = max(1, min(int(join["gradual"]), int(segment["frames"]) // 2))
+            join["gradual"] = max(1, min(int(join["gradual"]), int(raw["frames"]) // 2))
+        segments.append(replace(segment, stop=stop, blend=int(join["gradual"]) if segment.blend else 0))
     shortest = min(int(s["frames"]) for s in mapping["segments"])
     recovery = int(mapping.get("recovery_frames", 50)) if recovery_frames is None else int(recovery_frames)
     mapping["recovery_frames"] = max(1, min(recovery, shortest))
-    return str(write_text_atomic(Path(folder) / f"{mapping['name']}.yaml", yaml.safe_dump(mapping, sort_keys=False)))
+    record = write_text_atomic(Path(folder) / f"{mapping['name']}.yaml", yaml.safe_dump(mapping, sort_keys=False))
+    return replace(scenario, segments=tuple(segments), recovery_frames=mapping["recovery_frames"], worlds=WORLDS,
+                   document=mapping, path=Path(record))
 
 
 @dataclass(frozen=True)
 class Runs:
     """One learner under one loss (and env options) on one cut scenario, one run per run seed."""
 
-    scenario: str          # the cut scenario file
+    scenario: Scenario     # the cut scenario
     learner: str
     options: tuple         # (key, value) env overrides, the loss among them
     seeds: tuple
 
     def tasks(self, out) -> list:
         """The runner tasks (the env gives run seed k its evaluation worlds, the scenario says `worlds:`)."""
-        name = load_scenario(self.scenario).name
-        return [RunTask(self.scenario, self.learner, int(s), str(out), self.options, name) for s in self.seeds]
+        return [RunTask(self.scenario, self.learner, int(s), str(out), self.options, self.scenario.name)
+                for s in self.seeds]
 
 
 def env_options(loss: str, **extra) -> tuple:
@@ -75,7 +83,7 @@ def read_runs(runs: Runs, out) -> list:
     return result
 
 
-def oracle_file(out, scenario: str, seed: int) -> Path:
+def oracle_file(out, scenario: Scenario, seed: int) -> Path:
     """Where the oracle of a cut scenario and run seed lies: beside its runs, named as `cqp-env oracle` names it
     (OUT/<scenario>/oracle__<options>__seed<k>.json, a run's name with `oracle` for the learner)."""
     return RunTask(scenario, "oracle", int(seed), str(out), (("loss", ORACLE_LOSS),)).summary_path
@@ -83,9 +91,9 @@ def oracle_file(out, scenario: str, seed: int) -> Path:
 
 def prepare_worlds(scenarios, seeds, out):
     """Prepare the frames of every cut scenario's worlds of every run seed once, before workers start."""
-    for path in scenarios:
+    for scenario in scenarios:
         for seed in seeds:
-            ScenarioFrames(load_scenario(path), cache_dir=results_cache_dir(out), run_seed=int(seed)).prepare()
+            ScenarioFrames(scenario, cache_dir=results_cache_dir(out), run_seed=int(seed)).prepare()
 
 
 ORACLE_LOSS = "thesis"  # the oracle is fitted from ground truth: its Θ and accuracy do not depend on the loss
@@ -100,7 +108,7 @@ def _fit_oracle(job) -> str:
     path = oracle_file(out, scenario, seed)
     with threadpool_limits(limits=1), warnings.catch_warnings():
         warnings.simplefilter("ignore", StandInWarning)  # the main process has told the user while preparing
-        write_oracle_file(path, load_scenario(scenario), seed, {"loss": ORACLE_LOSS}, cache_dir=results_cache_dir(out),
+        write_oracle_file(path, scenario, seed, {"loss": ORACLE_LOSS}, cache_dir=results_cache_dir(out),
                           budget=budget, progress=False)
     return str(path)
 
@@ -120,7 +128,7 @@ def fit_oracles(scenarios, seeds, out, budget, workers: int = 2, progress: bool 
                 bar.update()
 
 
-def read_oracles(scenario: str, seeds, out) -> list:
+def read_oracles(scenario: Scenario, seeds, out) -> list:
     """The oracle files of a cut scenario, one per run seed, in seed order."""
     return [json.loads(oracle_file(out, scenario, s).read_text()) for s in seeds]
 
