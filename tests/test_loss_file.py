@@ -17,9 +17,7 @@ TABLE_4_1 = {"alpha": (0.47, 8.00, 0.0, 0.0, 0.20, 0.30, 0.0), "lam": (1.50, 0.4
 REG_AT_ONES = 21 * np.exp(2.0)  # ‖exp Θ‖² at Θ = 1
 
 
-def scenario(frames=8, **env):
-    return {"name": "tiny", "segments": [{"name": "a", "problems": {"m": 60}, "frames": frames, "seed": 1}],
-            "env": {"B": 3, **env}}
+ONE = {"frames": (8,), "B": 3, "iterations": None}  # one segment of 8 frames, the env's own iterations
 
 
 def test_the_named_losses_are_table_4_1_with_one_regulariser_per_window_or_per_step():
@@ -39,12 +37,12 @@ def test_a_step_carries_its_share_of_the_regulariser(share, window, seen, factor
     assert stepped == pytest.approx(data + factor * REG_AT_ONES, rel=1e-12)
 
 
-def test_the_env_steps_with_one_regulariser_per_window_under_thesis_and_a_whole_one_under_per_step():
+def test_the_env_steps_with_one_regulariser_per_window_under_thesis_and_a_whole_one_under_per_step(tiny_scenario):
     """Θ stays at 1 (zero actions), so the two readings differ by exactly (1 − 1/b)·‖exp Θ‖² on every step of a
     window of b steps (b = min(B, w + 1) = 1, 2, 3, 3, …)."""
     observed = {}
     for name in ("thesis", "thesis-per-step"):
-        env = SegmentationStream(scenario(), loss=name)
+        env = SegmentationStream(tiny_scenario(**ONE), loss=name)
         obs, _ = env.reset(seed=0)
         losses, windows = [float(obs["loss"][0])], [len(env.order)]
         for _ in range(env.n_steps - 1):
@@ -78,27 +76,27 @@ def test_a_loss_file_round_trips_and_names_every_bad_key(tmp_path):
             read_loss_file(tmp_path / "bad.yaml")
 
 
-def test_scenarios_name_their_loss_and_a_bad_one_is_an_error_naming_the_key(tmp_path):
-    assert load_scenario(scenario()).env.loss == "thesis"
+def test_scenarios_name_their_loss_and_a_bad_one_is_an_error_naming_the_key(tmp_path, tiny_scenario):
+    assert load_scenario(tiny_scenario(**ONE)).env.loss == "thesis"
     write_loss_file(tmp_path / "mine.yaml", LossWeights(reg=0.5), {"command": "by hand"})
     path = tmp_path / "scenario.yaml"
-    path.write_text(yaml.safe_dump(scenario(loss="mine.yaml")))  # relative to the scenario file
+    path.write_text(yaml.safe_dump(tiny_scenario(**ONE, env=dict(loss="mine.yaml"))))  # relative to the scenario file
     loaded = load_scenario(path)
     assert loaded.env.loss == str(tmp_path / "mine.yaml")
     assert SegmentationStream(loaded).loss_weights.reg == 0.5
-    path.write_text(yaml.safe_dump(scenario(loss="thesis-per-stepp")))
+    path.write_text(yaml.safe_dump(tiny_scenario(**ONE, env=dict(loss="thesis-per-stepp"))))
     with pytest.raises(ScenarioError, match=r"scenario.yaml:\d+: env.loss: invalid loss .*thesis-per-stepp"):
         load_scenario(path)
-    path.write_text(yaml.safe_dump(scenario(loss="thesis", loss_weights={"reg_share": "frame"})))
+    path.write_text(yaml.safe_dump(tiny_scenario(**ONE, env=dict(loss="thesis", loss_weights={"reg_share": "frame"}))))
     with pytest.raises(ScenarioError, match=r"env.loss_weights: invalid loss .*reg_share must be one of"):
         load_scenario(path)
     with pytest.raises(ValueError, match="SegmentationStream: loss='nowhere.yaml': loss 'nowhere.yaml': no loss file nowhere.yaml"):
-        SegmentationStream(scenario(), loss="nowhere.yaml")
+        SegmentationStream(tiny_scenario(**ONE), loss="nowhere.yaml")
 
 
-def test_a_result_records_the_loss_that_ran(tmp_path):
+def test_a_result_records_the_loss_that_ran(tmp_path, tiny_scenario):
     path = tmp_path / "tiny.yaml"
-    path.write_text(yaml.safe_dump(scenario(frames=4)))
+    path.write_text(yaml.safe_dump(tiny_scenario(**{**ONE, "frames": (4,)})))
     summary = run_one(path, "adagrad", seed=0, out_dir=tmp_path, progress=False,
                       env_options={"loss": "thesis-per-step", "loss_weights": {"reg": 0.25}})
     record = json.loads(json.dumps(summary["loss"]))

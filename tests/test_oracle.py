@@ -16,16 +16,6 @@ from cqp_env.runs.runner import read_csv, run_one
 
 QUICK = OracleBudget(fit_frames=4, batch=2, steps=40, restarts=1)
 BIAS = [0, 0, 0, 2.0, 0, 0, 0]  # a building-logit bias: a fixed Θ can undo it through unary[building]
-SCENARIO = """\
-name: tiny
-segments:
-  - {name: a, problems: {m: 60}, frames: 3, seed: 1}
-  - {name: b, problems: {m: 60, bias: [0, 0, 0, 2.0, 0, 0, 0]}, frames: 3, seed: 2}
-env: {B: 2, iterations: 15}
-learners: [frozen, adagrad]
-seeds: [0]
-recovery_frames: 2
-"""
 
 
 def problems(n=4, m=120, bias=None):
@@ -84,10 +74,8 @@ def test_loss_oracle_lowers_the_env_loss_from_unit_theta():
 
 
 @pytest.fixture
-def scenario(tmp_path):
-    path = tmp_path / "tiny.yaml"
-    path.write_text(SCENARIO)
-    return path
+def scenario(tiny_scenario_file):
+    return tiny_scenario_file(learners=["frozen", "adagrad"], seeds=[0], recovery_frames=2)
 
 
 def oracle_command(scenario, out, *extra):

@@ -13,32 +13,18 @@ import pytest
 from cqp_env.runs.runner import run_one
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENARIO = """\
-name: keyed
-segments:
-  - {{name: a, problems: {{m: 60}}, frames: {n}, seed: 1}}
-  - {{name: b, problems: {{m: 60, bias: [0, 0, 0, 2.0, 0, 0, 0]}}, frames: {n}, seed: 2}}
-env: {{B: 2, iterations: {iterations}}}
-learners: [frozen, adagrad]
-seeds: [0]
-"""
+KEYED = {"name": "keyed", "learners": ["frozen", "adagrad"], "seeds": [0]}
 
 
-def write_scenario(folder, n=3, iterations=10):
-    path = Path(folder) / "keyed.yaml"
-    path.write_text(SCENARIO.format(n=n, iterations=iterations))
-    return path
-
-
-def test_a_rerun_reuses_a_result_only_while_nothing_that_changes_it_has_changed(tmp_path, capsys):
+def test_a_rerun_reuses_a_result_only_while_nothing_that_changes_it_has_changed(tmp_path, capsys, tiny_scenario_file):
     out = tmp_path / "out"
-    scenario = write_scenario(tmp_path)
+    scenario = tiny_scenario_file(**KEYED, frames=(3, 3), iterations=10)
     first = run_one(scenario, "adagrad", 0, out, progress=False)
     result = out / "keyed" / "adagrad__seed0.json"
     stamp = result.stat().st_mtime_ns
     assert run_one(scenario, "adagrad", 0, out, progress=False) == first and result.stat().st_mtime_ns == stamp
 
-    write_scenario(tmp_path, iterations=11)  # same name, learner and seed; other content
+    tiny_scenario_file(**KEYED, frames=(3, 3), iterations=11)  # same name, learner and seed; other content
     second = run_one(scenario, "adagrad", 0, out, progress=False)
     assert second["key"] != first["key"] and second["env_options"]["iterations"] == 11
     kept = out / "keyed" / "superseded" / first["key"] / "adagrad__seed0.json"
@@ -51,13 +37,13 @@ def test_a_rerun_reuses_a_result_only_while_nothing_that_changes_it_has_changed(
     assert overridden["key"] != second["key"]
 
 
-def test_the_key_covers_the_learners_defaults_and_the_world_content(tmp_path):
+def test_the_key_covers_the_learners_defaults_and_the_world_content(tmp_path, tiny_scenario_file):
     from cqp_env.online.env import SegmentationStream
     from cqp_env.online.run_key import run_key
 
     import learners
 
-    env = SegmentationStream(write_scenario(tmp_path))
+    env = SegmentationStream(tiny_scenario_file(**KEYED, frames=(3, 3), iterations=10))
     same = run_key(env, learners.make("adagrad"), 0)["digest"]
     assert run_key(env, learners.make("adagrad", lr=0.037), 0)["digest"] == same  # the default, spelt out
     assert run_key(env, learners.make("adagrad", lr=0.05), 0)["digest"] != same
@@ -83,9 +69,9 @@ def test_profile_file_edits_change_the_key_of_a_simulated_segment(tmp_path):
 
 
 @pytest.mark.parametrize("damage", [b'{"accuracy": 0.5, "frames"', b"", b"[1, 2]"])
-def test_a_corrupt_result_is_named_set_aside_and_redone(tmp_path, capsys, damage):
+def test_a_corrupt_result_is_named_set_aside_and_redone(tmp_path, capsys, damage, tiny_scenario_file):
     out = tmp_path / "out"
-    scenario = write_scenario(tmp_path)
+    scenario = tiny_scenario_file(**KEYED, frames=(3, 3), iterations=10)
     first = run_one(scenario, "frozen", 0, out, progress=False)
     result = out / "keyed" / "frozen__seed0.json"
     result.write_bytes(damage)
@@ -97,8 +83,8 @@ def test_a_corrupt_result_is_named_set_aside_and_redone(tmp_path, capsys, damage
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
-def test_a_signal_to_the_main_process_stops_the_sweep_keeps_finished_runs_and_exits_130(tmp_path, signum):
-    scenario = write_scenario(tmp_path, n=40, iterations=25)
+def test_a_signal_to_the_main_process_stops_the_sweep_keeps_finished_runs_and_exits_130(tmp_path, signum, tiny_scenario_file):
+    scenario = tiny_scenario_file(**KEYED, frames=(40, 40), iterations=25)
     out = tmp_path / "out"
     command = [sys.executable, "-m", "cqp_env.cli", "sweep", str(scenario), "--out", str(out), "--workers", "2",
                "--learners", "frozen", "adagrad", "adagrad-reset", "adadelta", "--seeds", "0", "1"]

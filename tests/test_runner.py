@@ -16,23 +16,8 @@ from cqp_env.runs.report import write_report
 from cqp_env.runs.runner import TIMING_COLUMNS, read_csv, run_one, sweep, sweep_tasks
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENARIO = """\
-name: {name}
-segments:
-  - {{name: a, problems: {{m: 80}}, frames: {n}, seed: 1}}
-  - {{name: b, problems: {{m: 80, bias: [0, 0, 0, 2.0, 0, 0, 0]}}, frames: {n}, seed: 2}}
-env: {{B: 2, iterations: 15}}
-learners: [frozen, adagrad, adagrad-reset]
-seeds: [0, 1]
-recovery_frames: 3
-"""
+RUNS = {"m": 80, "learners": ["frozen", "adagrad", "adagrad-reset"], "seeds": [0, 1], "recovery_frames": 3}
 SUMMARY_TIMINGS = ("seconds", "steps_per_second", "segment_time", "grad_time")
-
-
-def write_scenario(folder, name="tiny", n=4):
-    path = Path(folder) / f"{name}.yaml"
-    path.write_text(SCENARIO.format(name=name, n=n))
-    return path
 
 
 def results(out):
@@ -55,8 +40,8 @@ def assert_same_results(a, b):
             np.testing.assert_array_equal(fa[column], fb[column], err_msg=f"{key}: {column}")
 
 
-def test_run_writes_csv_and_summary_and_is_not_redone(tmp_path):
-    scenario = write_scenario(tmp_path)
+def test_run_writes_csv_and_summary_and_is_not_redone(tmp_path, tiny_scenario_file):
+    scenario = tiny_scenario_file(**RUNS, frames=(4, 4))
     summary = run_one(scenario, "adagrad", 0, tmp_path / "out", progress=False)
     json_path = tmp_path / "out" / "tiny" / "adagrad__seed0.json"
     frames = read_csv(json_path.with_suffix(".csv"))
@@ -72,8 +57,8 @@ def test_run_writes_csv_and_summary_and_is_not_redone(tmp_path):
     assert not list((tmp_path / "out").rglob("*.tmp"))
 
 
-def test_killed_sweep_resumes_without_redoing_or_losing_runs(tmp_path):
-    scenario = write_scenario(tmp_path, n=5)
+def test_killed_sweep_resumes_without_redoing_or_losing_runs(tmp_path, tiny_scenario_file):
+    scenario = tiny_scenario_file(**RUNS, frames=(5, 5))
     command = [sys.executable, "-m", "cqp_env.cli", "sweep", str(scenario), "--out", str(tmp_path / "killed"),
                "--workers", "1"]
     process = subprocess.Popen(command, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL,
@@ -94,8 +79,8 @@ def test_killed_sweep_resumes_without_redoing_or_losing_runs(tmp_path):
     assert_same_results(results(tmp_path / "killed"), results(tmp_path / "clean"))
 
 
-def test_report_table_and_plots(tmp_path):
-    scenario = write_scenario(tmp_path)
+def test_report_table_and_plots(tmp_path, tiny_scenario_file):
+    scenario = tiny_scenario_file(**RUNS, frames=(4, 4))
     for learner in ("frozen", "adagrad"):
         for seed in (0, 1):
             run_one(scenario, learner, seed, tmp_path / "out", progress=False)
@@ -112,8 +97,8 @@ def test_report_table_and_plots(tmp_path):
     assert "## tiny (mean over 2 seeds, ± the 95 % t interval over seeds)" in text
 
 
-def test_a_single_seed_table_has_no_interval(tmp_path):
-    scenario = write_scenario(tmp_path)
+def test_a_single_seed_table_has_no_interval(tmp_path, tiny_scenario_file):
+    scenario = tiny_scenario_file(**RUNS, frames=(4, 4))
     summary = run_one(scenario, "frozen", 0, tmp_path / "out", progress=False)
     text = write_report(tmp_path / "out")
     row = text.split("| frozen |")[1].split("\n")[0]
@@ -129,8 +114,8 @@ def test_a_learner_keeps_its_colour_whatever_else_is_plotted():
     assert learner_colours(["adagrad:lr=0.1 [B=3]"]) == {"adagrad:lr=0.1 [B=3]": crowded["adagrad:lr=0.1 [B=3]"]}
 
 
-def test_cli_run_and_report(tmp_path):
-    scenario = write_scenario(tmp_path, n=3)
+def test_cli_run_and_report(tmp_path, tiny_scenario_file):
+    scenario = tiny_scenario_file(**RUNS, frames=(3, 3))
     out = tmp_path / "cli"
     done = subprocess.run([sys.executable, "-m", "cqp_env.cli", "run", str(scenario), "--learner", "adagrad:lr=0.05",
                            "--seed", "3", "--out", str(out), "--set", "B=3"], cwd=ROOT, capture_output=True, text=True)
