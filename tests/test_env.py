@@ -1,4 +1,6 @@
 """SegmentationStream: Gymnasium's checker, determinism, vector envs, Algorithm 6's window order and errors."""
+import functools
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -9,12 +11,10 @@ import learners
 from cqp_env.online.env import SegmentationStream
 
 
-def scenario(frames=(4, 4), m=120, B=3, **env):
-    return {"name": "tiny",
-            "segments": [{"name": "a", "problems": {"m": m}, "frames": frames[0], "seed": 1},
-                         {"name": "b", "problems": {"m": m, "bias": [0, 0, 0, 1.5, 0, 0, 0]}, "frames": frames[1],
-                          "seed": 2}],
-            "env": {"B": B, "iterations": 15, **env}}
+@pytest.fixture
+def scenario(tiny_scenario):
+    """The shared tiny scenario as these tests run it: 4 + 4 frames of 120 superpixels, class 3 biased by 1.5, B = 3."""
+    return functools.partial(tiny_scenario, frames=(4, 4), m=120, bias=1.5, B=3)
 
 
 def rollout(env, learner, seed):
@@ -29,12 +29,12 @@ def rollout(env, learner, seed):
             return trace
 
 
-def test_gymnasium_env_checker_passes():
+def test_gymnasium_env_checker_passes(scenario):
     env = gym.make("cqp_env/SegmentationStream-v0", scenario=scenario())
     check_env(env.unwrapped, skip_render_check=True)
 
 
-def test_same_seed_and_learner_give_identical_trajectories_and_other_seeds_differ():
+def test_same_seed_and_learner_give_identical_trajectories_and_other_seeds_differ(scenario):
     env = SegmentationStream(scenario())
     first = rollout(env, learners.make("adagrad"), seed=7)
     second = rollout(env, learners.make("adagrad"), seed=7)
@@ -47,7 +47,7 @@ def test_same_seed_and_learner_give_identical_trajectories_and_other_seeds_diffe
     assert not all(np.array_equal(a[0]["theta"], b[0]["theta"]) for a, b in zip(first, other))
 
 
-def test_windows_follow_algorithm_6():
+def test_windows_follow_algorithm_6(scenario):
     env = SegmentationStream(scenario(frames=(4, 3), B=3))
     trace = rollout(env, learners.make("frozen"), seed=0)
     n = 7
@@ -73,7 +73,7 @@ def test_windows_follow_algorithm_6():
     assert trace[-1][2]["eval_frame"] == n - 1 and trace[-1][2]["eval_segment"] == "b"
 
 
-def test_prequential_frame_is_segmented_with_theta_learned_before_it():
+def test_prequential_frame_is_segmented_with_theta_learned_before_it(scenario):
     from cqp_env.crf import solve
     from cqp_env.core.metrics import frame_metrics
 
@@ -91,7 +91,7 @@ def test_prequential_frame_is_segmented_with_theta_learned_before_it():
             break
 
 
-def test_reward_is_minus_the_loss_after_the_update():
+def test_reward_is_minus_the_loss_after_the_update(scenario):
     from cqp_env.crf import loss
 
     env = SegmentationStream(scenario())
@@ -100,13 +100,13 @@ def test_reward_is_minus_the_loss_after_the_update():
     action = np.full(21, -0.05)
     _, reward, _, _, _ = env.step(action)
     assert reward == pytest.approx(-loss([problem], obs["theta"] + action, iterations=15))
-    cheap = SegmentationStream(scenario(reward="before"))
+    cheap = SegmentationStream(scenario(env={"reward": "before"}))
     obs, _ = cheap.reset(seed=0)
     _, reward, _, _, _ = cheap.step(action)
     assert reward == -obs["loss"][0]
 
 
-def test_current_problem_accessor_and_observation_summaries():
+def test_current_problem_accessor_and_observation_summaries(scenario):
     env = SegmentationStream(scenario())
     obs, info = env.reset(seed=0)
     problem = env.current_problem
@@ -118,7 +118,7 @@ def test_current_problem_accessor_and_observation_summaries():
     assert env.observation_space.contains(obs)
 
 
-def test_bad_actions_and_options_raise_clear_errors():
+def test_bad_actions_and_options_raise_clear_errors(scenario):
     env = SegmentationStream(scenario())
     with pytest.raises(RuntimeError, match="call reset"):
         env.step(np.zeros(21))
@@ -141,7 +141,7 @@ def test_bad_actions_and_options_raise_clear_errors():
         SegmentationStream(scenario(), loss_weights={"gamma": 1.0})
 
 
-def test_theta_is_clipped_to_its_limit():
+def test_theta_is_clipped_to_its_limit(scenario):
     env = SegmentationStream(scenario(), theta_limit=1.5, max_delta=1.0)
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.full(21, 0.9))
@@ -149,7 +149,7 @@ def test_theta_is_clipped_to_its_limit():
 
 
 @pytest.mark.parametrize("vector", [gym.vector.SyncVectorEnv, gym.vector.AsyncVectorEnv])
-def test_vector_envs_match_single_envs(vector):
+def test_vector_envs_match_single_envs(vector, scenario):
     make = lambda: gym.make("cqp_env/SegmentationStream-v0", scenario=scenario(frames=(3, 2), m=80))  # noqa: E731
     envs = vector([make, make])
     try:
@@ -170,8 +170,8 @@ def test_vector_envs_match_single_envs(vector):
         envs.close()
 
 
-def test_eval_every_scores_only_every_kth_frame():
-    env = SegmentationStream(scenario(frames=(3, 3), eval_every=2))
+def test_eval_every_scores_only_every_kth_frame(scenario):
+    env = SegmentationStream(scenario(frames=(3, 3), env={"eval_every": 2}))
     trace = rollout(env, learners.make("frozen"), seed=0)
     scored = [i["eval_frame"] for _, _, i in trace if i.get("segmented") and "accuracy" in i]
     unscored = [i["eval_frame"] for _, _, i in trace if i.get("segmented") and "accuracy" not in i]
@@ -195,7 +195,7 @@ def test_run_seed_chooses_the_worlds_of_a_scenario_with_a_range():
     assert list(env.scenario_frames.world_seeds) == [3020, 3021]
 
 
-def test_every_env_attribute_is_declared_in_init():
+def test_every_env_attribute_is_declared_in_init(scenario):
     env = SegmentationStream(scenario())
     declared = set(vars(env))
     env.reset(seed=0)
