@@ -17,7 +17,7 @@ def tiny_mapping(name="tiny", frames=(3, 3), m=60, bias=2.0, B=2, iterations=15,
     return {"name": name, "segments": segments, "env": {**options, **(env or {})}, **top}
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def tiny_scenario():
     """Factory of the tiny scenario's mapping (keywords as `tiny_mapping`)."""
     return tiny_mapping

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from scipy import stats
 
 from cqp_env.oracle import OracleBudget
@@ -20,22 +21,9 @@ from cqp_env.reproduce.chapter4.runs import cut_scenario
 from cqp_env.runs.runner import learner_slug
 from cqp_env.scenarios import SHIPPED_DIR, load_scenario
 
-DRIVE = """name: tiny_drive
-segments:
-  - {name: only, problems: {m: 60}, frames: 3, seed: 1}
-env: {B: 2}
-learners: [frozen]
-seeds: [0]
-"""
-SWITCH = """name: tiny_switch
-segments:
-  - {name: before, problems: {m: 60}, frames: 3, seed: 1}
-  - {name: after, problems: {m: 60, bias: [0, 0, 0, 1.5, 0, 0, 0]}, frames: 3, seed: 2}
-env: {B: 2}
-learners: [frozen]
-seeds: [0]
-recovery_frames: 3
-"""
+TINY = {"m": 60, "bias": 1.5, "B": 2, "iterations": None, "learners": ["frozen"], "seeds": [0]}
+DRIVE = {**TINY, "name": "tiny_drive", "frames": (3,)}
+SWITCH = {**TINY, "name": "tiny_switch", "frames": (3, 3), "recovery_frames": 3}
 LOSSES = ("thesis", "thesis-per-step")
 BOARD = ("frozen", "adagrad-reset", "sgd")
 TUNED_SGD = "sgd:lr=0.05"  # the leaderboard's sgd under `thesis`, as if `cqp-env tune-learners` had chosen it
@@ -44,8 +32,6 @@ TUNED_SGD = "sgd:lr=0.05"  # the leaderboard's sgd under `thesis`, as if `cqp-en
 def _specs_file(root):
     """A learner-spec file: sgd tuned under `thesis`; an entry under `thesis-per-step` whose weights have changed
     since (a stale digest), which the leaderboard must ignore."""
-    import yaml
-
     from cqp_env.crf.loss_file import resolve_loss
 
     path = root / "learners.yaml"
@@ -56,10 +42,10 @@ def _specs_file(root):
 
 
 @pytest.fixture(scope="module")
-def reproduced(tmp_path_factory):
+def reproduced(tmp_path_factory, tiny_scenario):
     root = tmp_path_factory.mktemp("chapter4")
-    (root / "drive.yaml").write_text(DRIVE)
-    (root / "switch.yaml").write_text(SWITCH)
+    (root / "drive.yaml").write_text(yaml.safe_dump(tiny_scenario(**DRIVE), sort_keys=False))
+    (root / "switch.yaml").write_text(yaml.safe_dump(tiny_scenario(**SWITCH), sort_keys=False))
     config = chapter4.Chapter4Config(
         run_seeds=(0, 1), losses=LOSSES, drives=(("0093", str(root / "drive.yaml")), ("0038", str(root / "drive.yaml"))),
         switch=str(root / "switch.yaml"), recovery_frames=3, b_values=(1, 2), leaderboard=(str(root / "switch.yaml"),),
@@ -191,8 +177,6 @@ def test_winner_sentence_names_the_winner_margin_and_headroom():
 
 
 def test_a_loss_file_tuned_with_adagrad_reset_runs_online_and_partial_cqp_with_that_spec(tmp_path):
-    import yaml
-
     from cqp_env.crf.loss import LossWeights
     from cqp_env.crf.loss_file import weights_mapping
 
