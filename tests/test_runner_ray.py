@@ -2,12 +2,12 @@
 import pytest
 
 from cqp_env.runs.runner import sweep, sweep_tasks
-from test_runner import assert_same_results, results, write_scenario
+from test_runner import RUNS, assert_same_results, results
 
 
-def test_local_pool_and_ray_sweeps_give_identical_results(tmp_path):
+def test_local_pool_and_ray_sweeps_give_identical_results(tmp_path, tiny_scenario_file):
     pytest.importorskip("ray")
-    scenario = write_scenario(tmp_path)
+    scenario = tiny_scenario_file(**RUNS, frames=(4, 4))
     tasks_local = sweep_tasks([scenario], ["frozen", "adagrad"], [0, 1], tmp_path / "local")
     tasks_ray = sweep_tasks([scenario], ["frozen", "adagrad"], [0, 1], tmp_path / "ray")
     sweep(tasks_local, backend="local", workers=2, progress=False)
