@@ -1,35 +1,29 @@
 """`cqp-env reproduce --chapter 4` on a tiny problem-level configuration: every file of docs/design.md
 "Result files", the JSON schema, and the intervals, relative accuracy and regret recomputed independently from
 the runs' own files."""
+import builtins
 import csv
+import io
 import json
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from scipy import stats
 
 from cqp_env.oracle import OracleBudget
 from cqp_env.reproduce import chapter4
 from cqp_env.reproduce.index import write_index
 from cqp_env.reproduce.chapter4.leaderboard import winner_sentence
+from cqp_env.reproduce.chapter4.runs import cut_scenario
 from cqp_env.runs.runner import learner_slug
+from cqp_env.scenarios import SHIPPED_DIR, load_scenario
 
-DRIVE = """name: tiny_drive
-segments:
-  - {name: only, problems: {m: 60}, frames: 3, seed: 1}
-env: {B: 2}
-learners: [frozen]
-seeds: [0]
-"""
-SWITCH = """name: tiny_switch
-segments:
-  - {name: before, problems: {m: 60}, frames: 3, seed: 1}
-  - {name: after, problems: {m: 60, bias: [0, 0, 0, 1.5, 0, 0, 0]}, frames: 3, seed: 2}
-env: {B: 2}
-learners: [frozen]
-seeds: [0]
-recovery_frames: 3
-"""
+TINY = {"m": 60, "bias": 1.5, "B": 2, "iterations": None, "learners": ["frozen"], "seeds": [0]}
+DRIVE = {**TINY, "name": "tiny_drive", "frames": (3,)}
+SWITCH = {**TINY, "name": "tiny_switch", "frames": (3, 3), "recovery_frames": 3}
 LOSSES = ("thesis", "thesis-per-step")
 BOARD = ("frozen", "adagrad-reset", "sgd")
 TUNED_SGD = "sgd:lr=0.05"  # the leaderboard's sgd under `thesis`, as if `cqp-env tune-learners` had chosen it
@@ -38,8 +32,6 @@ TUNED_SGD = "sgd:lr=0.05"  # the leaderboard's sgd under `thesis`, as if `cqp-en
 def _specs_file(root):
     """A learner-spec file: sgd tuned under `thesis`; an entry under `thesis-per-step` whose weights have changed
     since (a stale digest), which the leaderboard must ignore."""
-    import yaml
-
     from cqp_env.crf.loss_file import resolve_loss
 
     path = root / "learners.yaml"
@@ -50,17 +42,32 @@ def _specs_file(root):
 
 
 @pytest.fixture(scope="module")
-def reproduced(tmp_path_factory):
+def reproduced(tmp_path_factory, tiny_scenario):
     root = tmp_path_factory.mktemp("chapter4")
-    (root / "drive.yaml").write_text(DRIVE)
-    (root / "switch.yaml").write_text(SWITCH)
+    (root / "drive.yaml").write_text(yaml.safe_dump(tiny_scenario(**DRIVE), sort_keys=False))
+    (root / "switch.yaml").write_text(yaml.safe_dump(tiny_scenario(**SWITCH), sort_keys=False))
     config = chapter4.Chapter4Config(
         run_seeds=(0, 1), losses=LOSSES, drives=(("0093", str(root / "drive.yaml")), ("0038", str(root / "drive.yaml"))),
         switch=str(root / "switch.yaml"), recovery_frames=3, b_values=(1, 2), leaderboard=(str(root / "switch.yaml"),),
         leaderboard_learners=BOARD, final_frames=2, specs_file=_specs_file(root),
         oracle_budget=OracleBudget(fit_frames=3, batch=2, steps=3, checkpoints=1, restarts=0))
     out = root / "out"
-    markdown = chapter4.reproduce(out / "chapter4", config, workers=1, progress=False)
+    records = (out / "chapter4" / ".runs" / ".scenarios").resolve()
+    read_records = []
+    open_ = io.open  # every file read goes through it (Path.read_text too)
+
+    def counting_open(file, *args, **kwargs):
+        mode = args[0] if args else kwargs.get("mode", "r")
+        if isinstance(file, (str, os.PathLike)) and "r" in mode and records in Path(file).resolve().parents:
+            read_records.append(Path(file).name)
+        return open_(file, *args, **kwargs)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(builtins, "open", counting_open)
+        patch.setattr(io, "open", counting_open)
+        markdown = chapter4.reproduce(out / "chapter4", config, workers=1, progress=False)
+    assert sorted(p.name for p in records.glob("*.yaml")) == ["tiny_drive.yaml", "tiny_switch.yaml"]
+    assert read_records == [], "the cut scenarios travel to the runs: their records are never read back"
     write_index(out)
     return out, markdown
 
@@ -170,8 +177,6 @@ def test_winner_sentence_names_the_winner_margin_and_headroom():
 
 
 def test_a_loss_file_tuned_with_adagrad_reset_runs_online_and_partial_cqp_with_that_spec(tmp_path):
-    import yaml
-
     from cqp_env.crf.loss import LossWeights
     from cqp_env.crf.loss_file import weights_mapping
 
@@ -184,6 +189,20 @@ def test_a_loss_file_tuned_with_adagrad_reset_runs_online_and_partial_cqp_with_t
     tuned = "adagrad-reset:lr=0.02,delta=0.001,v=5"
     assert chapter4.role_learners(str(path), {"adagrad-reset": tuned, "sgd": "sgd:lr=1"}) == {
         "fixed": "frozen", "online": tuned, "partial": "partial:inner=adagrad-reset,lr=0.02,delta=0.001,v=5"}
+
+
+def test_a_cut_scenario_is_the_scenario_its_record_reads_as(tmp_path):
+    """The cut Scenario that travels to the runs equals what its YAML record would give if it were read."""
+    for name, frames, recovery in (("problems_gradual_small", 4, 3), ("drive_0093_to_0071", 6, 50), ("drive_0093", None, 50)):
+        cut = cut_scenario(SHIPPED_DIR / f"{name}.yaml", tmp_path, frames, recovery)
+        read = load_scenario(cut.path)
+        assert cut.path == tmp_path / f"{read.name}.yaml"
+        assert cut == read and cut.document == read.document and cut.loss == read.loss
+        assert cut.worlds == "evaluation" and cut.recovery_frames == min(recovery, *(s.frames for s in cut.segments))
+        if frames is not None:
+            assert all(s.frames <= frames for s in cut.segments)
+        assert all(s.blend <= max(1, s.frames // 2) for s in cut.segments)
+    assert any(s.blend for s in cut_scenario(SHIPPED_DIR / "problems_gradual_small.yaml", tmp_path, 4).segments)
 
 
 def test_frames_cut_every_segment_and_bound_the_window():

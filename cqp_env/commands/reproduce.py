@@ -7,6 +7,7 @@ from pathlib import Path
 
 from cqp_env.commands import add_cache_option, add_kitti_option, add_seeds_option
 from cqp_env.crf.loss_file import resolve_loss
+from cqp_env.online.scenario_frames import results_cache_dir
 from cqp_env.reproduce import chapter3, chapter4, index
 from cqp_env.reproduce.chapter3 import real as chapter3_real
 from cqp_env.sources import open_source

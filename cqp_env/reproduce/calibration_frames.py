@@ -10,6 +10,8 @@ from pathlib import Path
 from cqp_env.core.problem import FrameProblem
 from cqp_env.perception.cache import prepare_source
 
+# perception.training is imported inside fit_plda: it loads torch, which the instrument's other parts never need
+
 
 class FramePositions:
     """The frames of an opened source at chosen positions, itself a source (len, frame, identity), so that the
@@ -73,7 +75,7 @@ def sequence_folds(source) -> dict:
 def fit_plda(sources, out_dir, progress: bool = True) -> Path:
     """Fit pLDA (Table 3.1 features, as `cqp-env train`) on every frame of the opened `sources` (e.g.
     FramePositions); the model file, reused when it exists (its name is a digest of the frames' identities)."""
-    from cqp_env.perception.training import FrameSelection, train_plda  # noqa: PLC0415
+    from cqp_env.perception.training import FrameSelection, train_plda
 
     identity = "+".join(source.identity for source in sources)
     path = Path(out_dir) / f"plda-{hashlib.sha256(identity.encode()).hexdigest()[:16]}.npz"

@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-import learners
 from cqp_env.core.classes import CLASS_NAMES, N_CLASSES
 from cqp_env.core.metrics import MIN_INTERVAL_VALUES, format_interval, interval_label, student_interval
 from cqp_env.runs.learner_specs import short_labels
 from cqp_env.runs.runner import learner_slug, read_csv
 from cqp_env.core.storage import atomic_open, write_text_atomic
+# matplotlib is imported inside the plotting functions: it is slow to load and the tables need none of it
 
 ORACLE_PREFIX = "oracle__"  # oracle files (cqp-env oracle) lie beside the runs: <scenario>/oracle[__k=v]__seed<k>.json
 THETA_COLUMNS = [f"theta_{i}" for i in range(3 * N_CLASSES)]
@@ -202,7 +202,7 @@ def _seed_curves(ax, frames, curves, label, colour):
 def plot_regret(learners: dict, oracles: dict, switches, path, colours=None, segments=None):
     """Cumulative regret to the oracle over frames (mean over seeds ± the seeds' 95 % t band), one line per
     learner."""
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     colours = colours or learner_colours(learners)
     fig, ax = plt.subplots(figsize=(11, 4))
@@ -227,7 +227,7 @@ def _seed_columns(runs, column):
 
 def plot_accuracy(learners: dict, switches, path, colours=None, segments=None):
     """Figure 4.2: overall accuracy per frame, and on superpixels with / without reference labels."""
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     panels = (("accuracy", "overall"), ("accuracy_referenced", "with reference labels"),
               ("accuracy_unreferenced", "without reference labels"))
@@ -252,7 +252,7 @@ THETA_PANELS = (("unary", slice(0, N_CLASSES)), ("on-diagonal pairwise", slice(N
 def plot_theta(learner: str, runs, switches, path, segments=None):
     """Figure 4.8: all 21 weights of Θ over time (first seed) in three panels, switches marked, and the frame
     from which a `partial` learner is frozen and every reset of the learner's state."""
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     frames, columns = runs[0][1]["frame"], runs[0][1]
     fig, axes = plt.subplots(len(THETA_PANELS), 1, figsize=(11, 8.5), sharex=True)
@@ -288,7 +288,7 @@ def _mark_learner_events(ax, learner, frames, columns, switches):
 def plot_recovery(learners: dict, switches, recovery_frames, path, colours=None):
     """Figure 4.9: accuracy over the first frames after a switch, averaged over every switch and seed (each
     (seed, switch) pair one curve), with the 95 % t band over those curves."""
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     colours = colours or learner_colours(learners)
     fig, ax = plt.subplots(figsize=(8, 4))
@@ -315,7 +315,7 @@ def plot_recovery(learners: dict, switches, recovery_frames, path, colours=None)
 
 
 def _integer_ticks():
-    from matplotlib.ticker import MaxNLocator  # noqa: PLC0415
+    from matplotlib.ticker import MaxNLocator
 
     return MaxNLocator(integer=True)
 
@@ -323,7 +323,7 @@ def _integer_ticks():
 def _save_plot(fig, legend_axes, path, legend_size=8):
     """The legend right of `legend_axes`, then the figure as a PNG written atomically (a report never leaves a
     half-written plot), and closed."""
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     legend_axes.legend(fontsize=legend_size, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
@@ -357,7 +357,7 @@ def _frame_axis(ax, switches, segments=None):
 
 def write_report(results_dir, metrics=None) -> str:
     """Write report.md and the plots into each scenario's folder; return the tables as Markdown."""
-    import matplotlib  # noqa: PLC0415
+    import matplotlib
 
     matplotlib.use("Agg")
     results_dir = Path(results_dir)

@@ -32,8 +32,9 @@ from cqp_env.online.env import SegmentationStream
 from cqp_env.online.run_key import run_key
 from cqp_env.scenarios import load_scenario
 from cqp_env.core.storage import write_text_atomic
-from cqp_env.online.scenario_frames import ScenarioFrames, StandInWarning
+from cqp_env.online.scenario_frames import ScenarioFrames, StandInWarning, results_cache_dir
 from cqp_env.core.workers import ignore_interrupts
+# torch and ray are imported inside the functions that use them: each takes seconds to load and `cqp-env --help` must not pay for it
 
 FRAME_COLUMNS = ("frame", "segment", "switch", "after_switch", "frames_since_switch", "loss", "segment_time",
                  "grad_time", "learner_resets")
@@ -116,7 +117,7 @@ def run_one(scenario, learner: str, seed: int, out_dir, env_options=None, cache_
 def frames_cache(out_dir, given=None) -> Path:
     """The one default of every command's frames cache: `given` (--cache), else $CQP_ENV_CACHE, else
     OUT/.cache beside the results (prepared frames are keyed by content, so any of them can be shared)."""
-    return Path(given or os.environ.get("CQP_ENV_CACHE") or Path(out_dir) / ".cache").expanduser()
+    return Path(given or os.environ.get("CQP_ENV_CACHE") or results_cache_dir(out_dir)).expanduser()
 
 
 def _run_setup(scenario, task: RunTask, cache_dir=None):
@@ -284,7 +285,7 @@ def prepare_scenarios(scenarios, out_dir, cache_dir=None):
 def _run_task(task: RunTask) -> str:
     """Worker entry point: one thread for torch, BLAS and OpenMP per process (the pool is the parallelism,
     and the same thread count everywhere keeps floating-point sums, hence results, identical)."""
-    import torch  # noqa: PLC0415
+    import torch
 
     torch.set_num_threads(1)
     with threadpool_limits(limits=1), warnings.catch_warnings():
@@ -334,7 +335,7 @@ def _run_pool(context, workers: int, todo, bar):
 
 
 def _sweep_ray(todo, workers, address, bar):
-    import ray  # noqa: PLC0415
+    import ray
 
     started_here = not ray.is_initialized()
     if started_here:
