@@ -77,6 +77,27 @@ def facade_windows(uv, param):
     return inside & ~frame, frame
 
 
+def leaf_clusters(u, v, cell):
+    """Lit leaf clusters and the shaded gaps between them (cell ≈ a cluster, m): a factor 0.2–1.6 that varies
+    at the scale of a superpixel, as a real crown or lawn does."""
+    n = noise(u + 41.0, v + 7.0, cell) * 0.6 + noise(u + 3.0, v + 59.0, cell * 0.45) * 0.4
+    return 0.2 + 1.4 * np.clip((n - 0.25) * 2.0, 0.0, 1.0)
+
+
+def weathering(u, v):
+    """Stains and streaks of a facade: rain streaks under sills and patches of grime and repairs (factor 0.6–1.3)."""
+    streaks = noise(u / 0.35, v / 4.0, 1.0)              # long vertical streaks
+    patches = noise(u + 13.0, v + 29.0, 0.9)
+    return 0.6 + 0.4 * streaks + 0.3 * np.clip((patches - 0.3) * 2.0, 0.0, 1.0)
+
+
+def repairs(u, v):
+    """Repaired patches and stains of a street surface: darker or lighter asphalt and paving (factor 0.72–1.12)."""
+    patch = noise(u + 71.0, v + 23.0, 1.3)
+    stain = noise(u + 5.0, v + 97.0, 0.4)
+    return np.where(patch > 0.62, 0.78, 1.0) * (0.92 + 0.2 * stain)
+
+
 STREET_MATERIALS = ("road", "kerb", "sidewalk", "plaza")
 WET_DARKENING, WET_GLOSS, WET_ECHO = 0.6, 0.5, 0.5  # of street surfaces under a water film (wetness 1)
 
@@ -107,7 +128,7 @@ def surface(material, uv, colour, param, with_albedo=True, wetness=0.0) -> Surfa
             coarse = noise(ru + 31.0, rv, 1.76)
             width = np.maximum(road_param[:, 0], 1.0)
             track = 1.0 - 0.08 * np.exp(-((np.mod(rv, width) - 0.25 * width) ** 2) / 0.1)  # worn wheel tracks
-            local = colour[idx] * ((0.75 + 0.35 * fine) * (0.85 + 0.3 * coarse) * track)[:, None]
+            local = colour[idx] * ((0.75 + 0.35 * fine) * (0.85 + 0.3 * coarse) * track * repairs(ru, rv))[:, None]
             local[paint] = (0.75 + 0.1 * fine[paint])[:, None] * np.array([0.95, 0.95, 0.92], np.float32)
             albedo[idx] = local
     for name, tile in (("sidewalk", 0.35), ("plaza", 0.6)):
@@ -116,15 +137,17 @@ def surface(material, uv, colour, param, with_albedo=True, wetness=0.0) -> Surfa
             cu, cv = np.floor(u[idx] / tile), np.floor(v[idx] / tile)
             fu, fv = u[idx] / tile - cu, v[idx] / tile - cv
             joint = (fu < 0.05) | (fv < 0.05)
-            shade = (0.88 + 0.2 * _hash(cu, cv)) * (0.85 + 0.3 * noise(u[idx], v[idx], 0.11)) * np.where(joint, 0.72, 1.0)
+            shade = ((0.88 + 0.2 * _hash(cu, cv)) * (0.85 + 0.3 * noise(u[idx], v[idx], 0.11)) * np.where(joint, 0.72, 1.0)
+                     * repairs(u[idx], v[idx]))
             albedo[idx] *= shade[:, None]
-    for name, cell, contrast in (("grass", 0.11, 0.9), ("foliage", 0.09, 1.2), ("hedge", 0.07, 1.0)):
+    for name, cell, contrast, clusters in (("grass", 0.11, 0.9, 0.5), ("foliage", 0.09, 1.2, 0.32),
+                                           ("hedge", 0.07, 1.0, 0.25)):
         idx = where(name)
         if len(idx) and with_albedo:
             n1 = noise(u[idx], v[idx], cell)
             n2 = noise(u[idx] + 17.0, v[idx] + 5.0, cell * 12)
             shade = (1 - contrast / 2) + contrast * n1
-            albedo[idx] *= shade[:, None] * (0.8 + 0.4 * n2[:, None])
+            albedo[idx] *= (shade * leaf_clusters(u[idx], v[idx], clusters))[:, None] * (0.8 + 0.4 * n2[:, None])
             albedo[idx, 0] *= 0.8 + 0.5 * n2       # yellowish and dark-green patches
     idx = where("facade")
     if len(idx):
@@ -137,7 +160,8 @@ def surface(material, uv, colour, param, with_albedo=True, wetness=0.0) -> Surfa
             fu, fv = facade_uv[:, 0], facade_uv[:, 1]
             fh = np.maximum(facade_param[:, 0], 1.0)
             cornice = np.mod(fv, fh) < 0.12
-            local = colour[idx] * ((0.9 + 0.15 * noise(fu, fv, 0.22)) * np.where(cornice, 0.82, 1.0))[:, None]
+            local = colour[idx] * ((0.9 + 0.15 * noise(fu, fv, 0.22)) * np.where(cornice, 0.82, 1.0)
+                                   * weathering(fu, fv))[:, None]
             spacing = np.maximum(facade_param[window, 1], 1.0)
             lit = _hash(np.floor((fu[window] + 500.0) / spacing), np.floor(fv[window] / fh[window]))
             local[window] = (0.04 + 0.12 * lit ** 2)[:, None] * np.array([0.9, 1.0, 1.1], np.float32)

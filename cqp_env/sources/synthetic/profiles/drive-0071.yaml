@@ -1,4 +1,5 @@
 extends: pedestrian-zone
 name: drive-0071
 description: "Stand-in of test drive 2011_09_29_drive_0071 — a pedestrian zone on another day, in low warm evening light."
-camera: {noise: [0.03, 0.045], blur_sigma: [0.8, 1.2]}
+camera: {noise: [0.002, 0.006], blur_sigma: [0.5, 0.75]}
+vegetation: {trees_per_100m: [10, 14], tree_height: [9, 14]}

@@ -10,9 +10,9 @@ street:
   lane_width: [2.9, 3.4]
   parking: 0.7
   sidewalk_width: [2.0, 4.5]
-  verge_width: [0.0, 2.0]
+  verge_width: [1.0, 3.5]
   side_street: [0.08, 0.2]
-  paved_frontage: [0.2, 1.0]
+  paved_frontage: [0.1, 0.7]
 buildings:
   frontage: [0.45, 1.0]
   floors: [2, 6]
@@ -28,8 +28,10 @@ people:
   pedestrians_per_100m: [1, 6]
   cyclists_per_100m: [0.3, 1.0]
 vegetation:
-  trees_per_100m: [1, 8]
-  hedges_per_100m: [0, 6]
+  trees_per_100m: [6, 14]
+  tree_height: [7, 14]
+  hedges_per_100m: [2, 8]
+  background_trees_per_100m: [4, 10]
 clutter:
   lamps_per_100m: [2, 4]
   signs_per_100m: [1, 2]
@@ -44,4 +46,4 @@ lighting:
   blue_gain: [0.97, 1.02]
   exposure: [0.75, 1.3]
   visibility: [400, 1200]
-camera: {noise: [0.03, 0.045], blur_sigma: [0.8, 1.2]}
+camera: {noise: [0.002, 0.006], blur_sigma: [0.5, 0.75]}
