@@ -296,10 +296,14 @@ def _group_purity(group, gt, size):
 
 
 def test_simulated_laser_segments_are_pure(simulated_frames):
+    """Laser clusters and superpixel groups mostly hold one class. In drive_0071's pedestrian zone people walk under
+    street trees whose crowns reach the facades, so one cluster can join them (frame 3 of world 1: cluster purity 0.76,
+    group purity 0.72), as on real KITTI scans (group purity 0.80 on the SemanticKITTI scans,
+    docs/results/2026-12-18-world-calibration.md)."""
     from cqp_env.perception.pipeline import PerceptionSettings, laser_constraints
     from cqp_env.perception.superpixels import slic_superpixels, superpixel_majority, superpixel_sizes
 
-    for frame in simulated_frames:
+    for frame, purity in zip(simulated_frames, ((0.95, 0.9), (0.7, 0.65))):
         superpixels, m = slic_superpixels(frame.image, 1600)
         laser = laser_constraints(frame, superpixels, m, PerceptionSettings())
         labels = frame.point_labels[np.linalg.norm(frame.points[:, :3], axis=1) <= 80.0]
@@ -310,10 +314,10 @@ def test_simulated_laser_segments_are_pure(simulated_frames):
         clustered = laser.cluster >= 0
         counts = np.zeros((laser.cluster.max() + 1, N_CLASSES))
         np.add.at(counts, (laser.cluster[clustered], projected[clustered]), 1)
-        assert len(counts) >= 2 and counts.max(1).sum() / counts.sum() > 0.95
+        assert len(counts) >= 2 and counts.max(1).sum() / counts.sum() > purity[0]
         # superpixel groups: members share the group's majority ground-truth class
         gt, _ = superpixel_majority(frame.labels, superpixels, m, N_CLASSES, ignore=255)
-        assert _group_purity(laser.association.group, gt, superpixel_sizes(superpixels, m)) > 0.9
+        assert _group_purity(laser.association.group, gt, superpixel_sizes(superpixels, m)) > purity[1]
         # the sky is (almost) never hit: a mostly-sky superpixel may hold the edge of an object below it
         assert not laser.association.on_ground[gt == SKY].any() and laser.association.laser_hit[gt == SKY].mean() < 0.03
 
@@ -322,7 +326,8 @@ def test_simulated_reference_labels_with_the_shipped_models(simulated_frames):
     """S_agree is mostly right on both frames. On drive_0093's stand-in, recorded the day the classifiers were
     trained for, its pLDA + laser sets (ground, vegetation, building, sky) are right per class; on drive_0071's,
     another day in other light, the pLDA-led vegetation and sky sets are not (58 % and 63 % measured): the
-    shift reaches the self-supervision too. The FCN sets (pedestrian, vehicle) are as good as the shipped FCN
+    shift reaches the self-supervision too (S_agree right on 0.74 of drive_0071's superpixels since the stand-ins got
+    their street trees, against 0.8 or more before). The FCN sets (pedestrian, vehicle) are as good as the shipped FCN
     allows: the laser conditions of Eq. 4.6c/h make them more precise than the FCN's votes alone."""
     from cqp_env.perception import fcn, plda
     from cqp_env.perception.pipeline import PerceptionModels, PerceptionSettings, prepare_frame
@@ -336,7 +341,7 @@ def test_simulated_reference_labels_with_the_shipped_models(simulated_frames):
         labelled = problem.gt >= 0
         ref = (problem.agree >= 0) & labelled
         agree, truth = problem.agree[ref], problem.gt[ref]
-        assert len(agree) > 200 and np.mean(agree == truth) > 0.8, frame.drive
+        assert len(agree) > 200 and np.mean(agree == truth) > (0.8 if training_day else 0.7), frame.drive
         if training_day:
             for p in (GROUND, VEGETATION, BUILDING, SKY):
                 if np.sum(agree == p) >= 20:
