@@ -63,13 +63,15 @@ def run(args) -> int:
     print("\nwritten:")
     for name, what in written_files(folder, scenario):
         print(f"  {name}  {what}")
-    print(f"\nnext: {NEXT}")
+    print(f"\nnext: {next_steps(source.stem)}")
     return 0
 
 
-NEXT = ("over five evaluation worlds with an interval: `cqp-env sweep problems_drive_0093_to_0071 --worlds evaluation "
-        "--seeds 0 1 2 3 4 --out results/eval` then `cqp-env report results/eval`; write a policy: docs/learners.md "
-        "in the repository; every option: `cqp-env COMMAND --help`")
+def next_steps(scenario: str) -> str:
+    """The closing "next" line: the demo's own switch over five evaluation worlds, writing a policy, the options."""
+    return (f"over five evaluation worlds with an interval: `cqp-env sweep {scenario} --worlds evaluation "
+            "--seeds 0 1 2 3 4 --out results/eval` then `cqp-env report results/eval`; write a policy: "
+            "docs/learners.md in the repository; every option: `cqp-env COMMAND --help`")
 
 WHAT = {"accuracy.png": "per-frame accuracy of every learner (overall, with and without reference labels)",
         "recovery.png": "accuracy over the first frames after the switch",
