@@ -52,7 +52,7 @@ def run(args) -> int:
     tasks = sweep_tasks([scenario], None, None, out)
     stage(2, "learners", f"{len(tasks)} learners through the stream, {args.workers} at a time: "
           + ", ".join(short_labels([t.learner for t in tasks]).values()))
-    sweep(tasks, workers=args.workers)
+    sweep(tasks, workers=args.workers, desc="learners")
     stage(3, "oracle", "the hindsight oracle: the best fixed Θ of each segment, fitted from its ground truth"
           if args.oracle else "skipped (--no-oracle)")
     oracle = _oracle(scenario, out) if args.oracle else None

@@ -294,14 +294,16 @@ def _run_task(task: RunTask) -> str:
     return str(task.stem)
 
 
-def sweep(tasks, backend: str = "local", workers: int = 2, address: str | None = None, progress=True) -> list:
-    """Run every unfinished task; returns the result stems of all tasks. Finished runs are never redone."""
+def sweep(tasks, backend: str = "local", workers: int = 2, address: str | None = None, progress=True,
+          desc: str = "sweep") -> list:
+    """Run every unfinished task; returns the result stems of all tasks. Finished runs are never redone. `desc`
+    names the progress bar."""
     if backend not in ("local", "ray"):
         raise ValueError(f"backend must be 'local' or 'ray', got {backend!r}")
     if int(workers) < 1:
         raise ValueError(f"workers must be ≥ 1, got {workers!r}")
     todo = [t for t in tasks if not is_finished(t)]
-    with tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc="sweep", unit="run", disable=not progress) as bar:
+    with tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc=desc, unit="run", disable=not progress) as bar:
         if backend == "ray":
             _sweep_ray(todo, workers, address, bar)
         elif workers == 1:
