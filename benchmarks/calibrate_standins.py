@@ -32,7 +32,7 @@ from pathlib import Path
 
 
 from cqp_env.reproduce.calibration_frames import FramePositions, fit_plda, prepared_problems, sequence_folds
-from cqp_env.reproduce.chapter3 import json_safe
+from cqp_env.reproduce.files import json_safe
 from cqp_env.reproduce.chapter3.grid import GRID, weight_text
 from cqp_env.reproduce.world_statistics import LASER_KEYS, Population, frame_statistics, population_row
 from cqp_env.core.storage import write_text_atomic

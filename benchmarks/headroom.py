@@ -22,7 +22,7 @@ import yaml
 from cqp_env.commands import scenario_for_run
 from cqp_env.crf import solve_relaxed
 from cqp_env.online.env import SegmentationStream
-from cqp_env.core.metrics import frame_metrics, mean_interval
+from cqp_env.core.metrics import frame_metrics, student_interval
 from cqp_env.oracle import OracleBudget, scenario_oracles
 from cqp_env.scenarios import derived_mapping
 from cqp_env.core.storage import write_text_atomic
@@ -88,18 +88,18 @@ def main():
             for name, scores in row["segments"].items()), flush=True)
 
     summary = {}
-    print(f"\n{source.name}, worlds {args.worlds}, run seeds {args.seeds}: macro F1 / accuracy, mean ± 95 % over worlds")
+    print(f"\n{source.name}, worlds {args.worlds}, run seeds {args.seeds}: macro F1 / accuracy, mean ± 95 % CI (t) over worlds")
     for name in worlds[0]["segments"]:
         summary[name] = {}
         for method in worlds[0]["segments"][name]:
-            f1, accuracy = (mean_interval([w["segments"][name][method][i] for w in worlds]) for i in (0, 1))
+            f1, accuracy = (student_interval([w["segments"][name][method][i] for w in worlds]) for i in (0, 1))
             summary[name][method] = {"macro_f1": f1, "accuracy": accuracy}
             print(f"  {name:<12}{method:<7} F1 {f1[0]:.3f} ± {f1[1]:.3f}   accuracy {accuracy[0]:.3f} ± {accuracy[1]:.3f}")
-        lift = mean_interval([w["segments"][name]["cqp"][0] - w["segments"][name]["unary"][0] for w in worlds])
+        lift = student_interval([w["segments"][name]["cqp"][0] - w["segments"][name]["unary"][0] for w in worlds])
         summary[name]["lift_f1"] = lift
         print(f"  {name:<12}unary → CQP lift in F1 {lift[0]:+.3f} ± {lift[1]:.3f}")
         if "oracle" in worlds[0]["segments"][name]:
-            headroom = mean_interval([w["segments"][name]["oracle"][1] - w["segments"][name]["cqp"][1] for w in worlds])
+            headroom = student_interval([w["segments"][name]["oracle"][1] - w["segments"][name]["cqp"][1] for w in worlds])
             summary[name]["headroom_accuracy"] = headroom
             print(f"  {name:<12}headroom (oracle − frozen accuracy) {headroom[0]:+.3f} ± {headroom[1]:.3f}")
     if args.json:

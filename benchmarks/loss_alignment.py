@@ -25,7 +25,7 @@ from scipy.stats import spearmanr
 from tqdm import tqdm
 
 from cqp_env.crf import LossWeights, loss, loss_and_grad, random_problem, solve
-from cqp_env.core.metrics import frame_metrics, mean_interval
+from cqp_env.core.metrics import frame_metrics, student_interval
 
 TABLE = LossWeights()
 ZERO = (0.0,) * 7
@@ -363,7 +363,7 @@ def print_summary(results):
     groups = {profile: [r for r in results if r["profile"] == profile] for profile in dict.fromkeys(r["profile"] for r in results)}
     groups["all"] = results
     for name, rows in groups.items():
-        cells = [mean_interval([r[key] for r in rows]) for key, _ in SUMMARY]
+        cells = [student_interval([r[key] for r in rows]) for key, _ in SUMMARY]
         print(f"{name:>12}" + "".join(f"{mean:>9.3f} ±{half:.3f}" for mean, half in cells))
 
 

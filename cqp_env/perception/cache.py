@@ -110,6 +110,15 @@ def source_model_set(source) -> str:
     return getattr(source, "provenance", "simulated")
 
 
+def source_name(source) -> str:
+    """A short human name of an opened source for progress bars: its `name`, its drive, or its folder."""
+    for attribute in ("name", "drive", "path"):
+        value = getattr(source, attribute, None)
+        if value is not None:
+            return str(value)
+    return type(source).__name__
+
+
 def prepare_source(spec, out_dir, frames: int | None = None, settings: PerceptionSettings | None = None,
                    plda_path=None, fcn_path=None, workers: int = 2, progress: bool = True,
                    model_set: str | None = None) -> list[Path]:
@@ -135,7 +144,7 @@ def prepare_source(spec, out_dir, frames: int | None = None, settings: Perceptio
             stale.unlink(missing_ok=True)
     paths = [frame_path(directory, i) for i in range(total)]
     missing = [i for i, path in enumerate(paths) if cached_problem(path, i, settings.hash) is None]
-    bar = tqdm(total=total, initial=total - len(missing), desc=f"prepare {spec}", unit="frame",
+    bar = tqdm(total=total, initial=total - len(missing), desc=f"prepare {spec if isinstance(spec, str) else source_name(source)}", unit="frame",
                disable=not progress or not missing)  # no bar for frames already cached
     initargs = (spec, settings.to_dict(), plda_path, fcn_path, model_set, 1 if workers > 1 else 0)
     if workers == 1 or len(missing) <= 1:

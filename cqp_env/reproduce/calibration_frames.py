@@ -8,7 +8,7 @@ import hashlib
 from pathlib import Path
 
 from cqp_env.core.problem import FrameProblem
-from cqp_env.perception.cache import prepare_source
+from cqp_env.perception.cache import prepare_source, source_name
 
 # perception.training is imported inside fit_plda: it loads torch, which the instrument's other parts never need
 
@@ -23,6 +23,11 @@ class FramePositions:
         bad = [p for p in self.positions if not 0 <= p < len(source)]
         if bad:
             raise ValueError(f"{source.identity}: frame positions {bad} outside 0..{len(source) - 1}")
+
+    @property
+    def name(self) -> str:
+        """The source's name and the positions, for progress bars."""
+        return f"{source_name(self.source)} frames {','.join(map(str, self.positions))}"
 
     @property
     def identity(self) -> str:

@@ -15,8 +15,14 @@ from .rng import generator
 from .textures import noise
 
 
-SKY_BRIGHTNESS = 1.8  # sky radiance relative to a white sunlit surface's ambient share: cameras exposed for
-                      # the street see the sky nearly saturated, as in KITTI's images
+SKY_BRIGHTNESS = 2.7  # sky radiance relative to a white sunlit surface's ambient share: cameras exposed for
+                      # the street see the sky saturated, as in KITTI's images (0.91 of real sky pixels clip)
+# The light as KITTI's camera records it (benchmarks/camera_bounds.py --light, docs/results world calibration K4):
+# sunlit surfaces clip and cast shadows fall near black, so direct sun is strong against the light of a clear sky;
+# cloud cover turns the sun's light into sky light, up to the old diffuse level under a full overcast.
+SUN_GAIN = 2.5            # the profiles' sun intensity, times this
+CLEAR_SKY_LIGHT = 0.3     # the profiles' ambient (sky) light under a clear sky, times this
+OVERCAST_SKY_LIGHT = 1.5  # ... and under a full overcast
 
 
 @dataclass(frozen=True)
@@ -54,12 +60,13 @@ def lighting(profile: Profile, seed: int) -> Light:
     overcast = min(1.0, lp.overcast.draw(rng))
     sun_dir = np.array([np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth), np.sin(elevation)])
     low_sun = np.exp(-elevation / np.radians(12))              # low sun: warmer light
-    sun_rgb = lp.sun_intensity.draw(rng) * (1 - 0.85 * overcast) * np.array([1.0, 0.95 - 0.1 * low_sun, 0.88 - 0.3 * low_sun])
+    sun_rgb = SUN_GAIN * lp.sun_intensity.draw(rng) * (1 - 0.85 * overcast) * np.array([1.0, 0.95 - 0.1 * low_sun, 0.88 - 0.3 * low_sun])
     clear_zenith, grey = np.array([0.22, 0.40, 0.85]), np.array([0.72, 0.74, 0.78])
     zenith = (1 - overcast) * clear_zenith + overcast * grey
     clear_horizon = (1 - low_sun) * np.array([0.72, 0.80, 0.92]) + low_sun * np.array([0.95, 0.80, 0.62])
     horizon = (1 - overcast) * clear_horizon + overcast * grey * 1.05
-    ambient = lp.ambient.draw(rng) * (0.7 * zenith + 0.3 * horizon) / 0.6 * (1 + 0.5 * overcast)
+    sky_light = CLEAR_SKY_LIGHT + (OVERCAST_SKY_LIGHT - CLEAR_SKY_LIGHT) * overcast
+    ambient = lp.ambient.draw(rng) * (0.7 * zenith + 0.3 * horizon) / 0.6 * sky_light
     f32 = np.float32
     return Light(sun_dir.astype(f32), sun_rgb.astype(f32), ambient.astype(f32), zenith.astype(f32),
                  horizon.astype(f32), overcast, np.array([lp.red_gain.draw(rng), 1.0, lp.blue_gain.draw(rng)], f32),
@@ -152,7 +159,7 @@ def develop(linear, light: Light, camera: CameraModel, rng) -> np.ndarray:
     h, w, _ = linear.shape
     image = cv2.GaussianBlur(linear, (0, 0), camera.blur_sigma) if camera.blur_sigma > 0 else linear
     image = image * _exposure_map(h, w, *(light.gains * light.exposure * EXPOSURE_SCALE).tolist())
-    # tone curve with a soft shoulder and display gamma, through a lookup table
+    # tone curve: linear up to the white point, where the sensor clips, then display gamma; through a lookup table
     index = np.clip(image * np.float32(TONE_STEPS / TONE_MAX), 0, TONE_STEPS - 1).astype(np.int32)
     tone = _tone_table()
     # read noise plus shot noise growing with the signal
@@ -175,13 +182,14 @@ def _noise_field(h, w):
 
 
 TONE_STEPS, TONE_MAX = 4096, 4.0
-EXPOSURE_SCALE = 0.6  # exposure 1 maps a sunlit mid-grey wall to about KITTI's typical brightness
+TONE_GAMMA = 1.3      # display gamma of the tone curve, and the exposure-scaled radiance at which it clips (white)
+EXPOSURE_SCALE = 0.72  # exposure 1 maps a sunlit mid-grey wall to about KITTI's typical brightness
 
 
 @lru_cache(maxsize=1)
 def _tone_table():
     x = (np.arange(TONE_STEPS, dtype=np.float64) + 0.5) * TONE_MAX / TONE_STEPS
-    return ((1 - np.exp(-1.6 * x)) ** (1 / 1.5)).astype(np.float32)
+    return (np.minimum(x, 1.0) ** (1 / TONE_GAMMA)).astype(np.float32)
 
 
 @lru_cache(maxsize=4)

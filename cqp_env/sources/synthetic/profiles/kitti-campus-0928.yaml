@@ -7,7 +7,7 @@ description: >
 street: {parking: 0.3, sidewalk_width: [2.5, 4.0], verge_width: [1.5, 4.0], paved_frontage: 0.3}
 buildings: {frontage: [0.4, 0.8], floors: [3, 6], width: [18, 40], setback: [6.0, 14.0], gabled_roof: 0.1, brightness: [0.55, 0.85]}
 traffic: {parked_per_100m: [2, 6], moving_per_100m: [0.3, 1.0]}
-people: {pedestrians_per_100m: [2, 6], cyclists_per_100m: [1.0, 2.5]}
+people: {pedestrians_per_100m: [0.5, 2.0], cyclists_per_100m: [0.3, 0.8]}
 vegetation: {trees_per_100m: [8, 14], tree_height: [8, 15], hedges_per_100m: [2, 6], background_trees_per_100m: [4, 10]}
 lighting:
   sun_elevation_deg: [25, 40]

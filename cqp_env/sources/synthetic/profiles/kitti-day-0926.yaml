@@ -25,8 +25,8 @@ traffic:
   moving_per_100m: [0.5, 3.0]
   ego_lane_per_100m: 0.8
 people:
-  pedestrians_per_100m: [1, 6]
-  cyclists_per_100m: [0.3, 1.0]
+  pedestrians_per_100m: [0.2, 1.0]
+  cyclists_per_100m: [0.1, 0.3]
 vegetation:
   trees_per_100m: [6, 14]
   tree_height: [7, 14]
@@ -44,6 +44,6 @@ lighting:
   overcast: [0.0, 0.25]
   red_gain: [0.98, 1.03]
   blue_gain: [0.97, 1.02]
-  exposure: [0.75, 1.3]
+  exposure: [1.0, 1.5]
   visibility: [400, 1200]
 camera: {noise: [0.002, 0.006], blur_sigma: [0.5, 0.75]}

@@ -42,10 +42,10 @@ clutter:
 lighting:
   sun_elevation_deg: [10, 20]
   sun_intensity: [2.8, 3.4]
-  ambient: [0.4, 0.55]
+  ambient: [0.8, 1.1]
   overcast: 0.0
   red_gain: [1.1, 1.18]
   blue_gain: [0.8, 0.88]
-  exposure: [1.05, 1.2]
+  exposure: [1.6, 1.8]
 camera:
   noise: 0.018

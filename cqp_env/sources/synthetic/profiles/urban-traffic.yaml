@@ -24,8 +24,8 @@ traffic:
   moving_per_100m: [3, 6]
   ego_lane_per_100m: 1.5
 people:
-  pedestrians_per_100m: [3, 6]
-  cyclists_per_100m: 0.5
+  pedestrians_per_100m: [0.5, 1.5]
+  cyclists_per_100m: 0.2
 vegetation:
   trees_per_100m: [0.5, 2.0]
   hedges_per_100m: 0.2
