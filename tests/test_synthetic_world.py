@@ -2,6 +2,7 @@
 ring structure, road height, determinism, motion between frames, and how profiles differ."""
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
@@ -244,8 +245,10 @@ def test_bad_arguments_are_named():
 
 
 def test_motion_blur_smears_along_the_ego_motion(tmp_path):
-    """On a straight road, motion blur changes the image most near the image borders (fast apparent
-    motion) and least near the focus of expansion straight ahead; labels and scan are untouched."""
+    """On a straight road, motion blur smears the image most near the image borders (fast apparent motion) and
+    least near the focus of expansion straight ahead; labels and scan are untouched. The smear of a region is its
+    change per unit of the sharp image's gradient (about the blur length in pixels), so that a region's own
+    contrast (a clipped sky edge, a plain road) does not decide the comparison."""
     straight = "extends: urban-traffic\nstreet:\n  bend: 0\ndrive:\n  heading_wobble_deg: 0\n  lateral_wobble: 0\n"
     blurred = tmp_path / "blurred.yaml"
     blurred.write_text(straight + "camera:\n  motion_blur: true\n  exposure_time: 0.03\n  noise: 0\n")
@@ -255,9 +258,15 @@ def test_motion_blur_smears_along_the_ego_motion(tmp_path):
     b = SyntheticDrive(blurred, seed=2, horizontal_resolution_deg=2.0).frame(5)
     assert np.array_equal(a.labels, b.labels) and np.array_equal(a.points, b.points)
     diff = np.abs(a.image.astype(int) - b.image.astype(int)).mean(axis=2)
-    centre = diff[150:200, 580:640].mean()
-    border = np.concatenate([diff[250:, :150].ravel(), diff[250:, -150:].ravel()]).mean()
-    assert border > 3 * centre and border > 1.0
+    grey = cv2.cvtColor(a.image, cv2.COLOR_RGB2GRAY).astype(float)
+    gradient = np.hypot(cv2.Sobel(grey, -1, 1, 0), cv2.Sobel(grey, -1, 0, 1)) / 8  # grey levels per pixel
+
+    def smear(region):
+        return diff[region].sum() / gradient[region].sum()
+
+    centre = smear(np.s_[150:200, 580:640])
+    for border in (np.s_[250:, :150], np.s_[250:, -150:]):
+        assert smear(border) > 3 * centre and diff[border].mean() > 0.5
 
 
 def test_route_bends_within_the_profiles_curvature():
@@ -286,7 +295,9 @@ def test_the_ground_is_watertight(name):
 
 def test_downward_faces_are_lit_by_the_ground_not_the_sky():
     """The lower hemisphere of a surface sees the sunlit street: an awning's underside under a blue sky gets
-    light warmer than the sky's (a yellow fabric stays yellow, not foliage-olive), and more of it than a wall."""
+    light warmer than the sky's (a yellow fabric stays yellow, not foliage-olive); all three surfaces in shade, the
+    street lit by a strong sun outshines a clear sky, so the underside (street only) gets more than a wall (half
+    street, half sky), and the wall more than the road (sky only)."""
     from cqp_env.sources.synthetic.shading import lighting, radiance
 
     light = lighting(load_profile("urban-traffic"), 1)
@@ -297,6 +308,6 @@ def test_downward_faces_are_lit_by_the_ground_not_the_sky():
             np.zeros(3, np.float32), light)
     under, wall, road = radiance(grey, *args)
     assert under[0] / under[2] > 1.02 * light.ambient_rgb[0] / light.ambient_rgb[2]
-    assert 0 < under.sum() < wall.sum() < road.sum()
+    assert 0 < road.sum() < wall.sum() < under.sum()
     tinted = radiance(yellow, *args)[0]
     assert tinted[0] > tinted[1]  # red above green: the hue of yellow, not of leaves

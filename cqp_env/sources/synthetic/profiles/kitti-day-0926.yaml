@@ -25,8 +25,8 @@ traffic:
   moving_per_100m: [0.5, 3.0]
   ego_lane_per_100m: 0.8
 people:
-  pedestrians_per_100m: [0.2, 1.0]
-  cyclists_per_100m: [0.1, 0.3]
+  pedestrians_per_100m: [1, 6]
+  cyclists_per_100m: [0.3, 1.0]
 vegetation:
   trees_per_100m: [6, 14]
   tree_height: [7, 14]
