@@ -14,7 +14,7 @@ REPO = Path(__file__).resolve().parent.parent
 
 # The order of docs/design.md "Layers", bottom first, one package per layer (a module belongs to the longest prefix that names it):
 # core (classes, problem, storage, metrics, workers), the crf with its named losses (crf.loss_file), online (the
-# env, the scenario's frames, run keys), runs (runner, report, the tuning searches, learner specs), reproduce
+# env, the scenario's frames, run keys), runs (runner, report and its plots' style, the tuning searches, learner specs), reproduce
 # (the thesis's tables and figures, by chapter).
 LAYERS = (
     ("cqp_env", "cqp_env.core"),

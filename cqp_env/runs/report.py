@@ -10,15 +10,16 @@ summed over frames) and its cumulative regret over frames. Each learner keeps on
 from __future__ import annotations
 
 import json
-import zlib
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
 from cqp_env.core.classes import CLASS_NAMES, N_CLASSES
-from cqp_env.core.metrics import MIN_INTERVAL_VALUES, format_interval, interval_label, student_interval
+from cqp_env.core.metrics import MIN_INTERVAL_VALUES, format_interval, interval_label
 from cqp_env.runs.learner_specs import short_labels
+from cqp_env.runs.plot_style import (CLASS_LINE_COLOURS, frame_axis, integer_ticks, learner_colours, mark_freeze,
+                                    seed_curves, segment_spans)
 from cqp_env.runs.runner import learner_slug, read_csv
 from cqp_env.core.storage import atomic_open, write_text_atomic
 # matplotlib is imported inside the plotting functions: it is slow to load and the tables need none of it
@@ -75,20 +76,6 @@ def collect_oracles(results_dir) -> dict:
 def _oracle_key(record) -> tuple:
     """What pairs a run with its oracle: the seed (the same frames) and the env overrides (the same CRF)."""
     return int(record["seed"]), json.dumps(record.get("env_overrides") or {}, sort_keys=True)
-
-
-# Okabe & Ito's colour-blind-safe palette (black kept for switches); a learner keeps its colour in every plot
-OKABE_ITO = ("#E69F00", "#56B4E9", "#009E73", "#F0E442", "#0072B2", "#D55E00", "#CC79A7", "#999999")
-# the thesis's three baselines in three colours no colour-blind reader confuses: frozen blue, partial orange
-FIXED_COLOURS = {"frozen": "#0072B2", "partial": "#E69F00", "adagrad": "#009E73", "adagrad-reset": "#D55E00"}
-
-
-def learner_colours(labels) -> dict:
-    """One colour per learner label, the same in every plot of every report: frozen, partial, adagrad and
-    adagrad-reset have their own, any other label (hyperparameters, env overrides) takes one of the other
-    Okabe–Ito colours from a hash of its text."""
-    others = [c for c in OKABE_ITO if c not in FIXED_COLOURS.values()]
-    return {label: FIXED_COLOURS.get(label) or others[zlib.crc32(label.encode()) % len(others)] for label in labels}
 
 
 COLUMN_GLOSS = {
@@ -182,23 +169,6 @@ def regret_table(learners: dict, oracles: dict) -> str:
     return "\n".join(lines) if len(lines) > 2 else ""
 
 
-def _seed_curves(ax, frames, curves, label, colour):
-    """The mean over seeds of per-frame curves with the 95 % t band of the seeds around it, or, below three
-    seeds, each seed's curve itself (docs/design.md "Intervals")."""
-    curves = np.vstack(curves)
-    if len(curves) < MIN_INTERVAL_VALUES:
-        for k, curve in enumerate(curves):
-            ax.plot(frames, curve, label=label if k == 0 else None, linewidth=1, color=colour,
-                    linestyle=("-", ":")[k % 2])
-        return
-    with np.errstate(invalid="ignore"):
-        pairs = [student_interval(c[np.isfinite(c)]) if np.isfinite(c).sum() > 1 else (np.nan, np.nan)
-                 for c in curves.T]
-    mean, half = (np.array(v) for v in zip(*pairs))
-    ax.plot(frames, mean, label=label, linewidth=1.2, color=colour)
-    ax.fill_between(frames, mean - half, mean + half, color=colour, alpha=0.15, linewidth=0)
-
-
 def plot_regret(learners: dict, oracles: dict, switches, path, colours=None, segments=None):
     """Cumulative regret to the oracle over frames (mean over seeds ± the seeds' 95 % t band), one line per
     learner."""
@@ -211,8 +181,8 @@ def plot_regret(learners: dict, oracles: dict, switches, path, colours=None, seg
         if paired:
             frames = paired[0][0][1]["frame"]
             curves = [np.cumsum(np.nan_to_num(r)) for (_, f), r in paired if np.array_equal(f["frame"], frames)]
-            _seed_curves(ax, frames, curves, learner, colours[learner])
-    _frame_axis(ax, switches, segments)
+            seed_curves(ax, frames, curves, learner, colours[learner])
+    frame_axis(ax, switches, segments)
     ax.set_ylabel("Σ (oracle − learner accuracy)")
     ax.set_title("Cumulative regret to the hindsight oracle "
                  f"({_over_seeds(len(_regrets(r, oracles)) for r in learners.values())})", fontsize=10)
@@ -236,8 +206,8 @@ def plot_accuracy(learners: dict, switches, path, colours=None, segments=None):
     for ax, (column, title) in zip(axes, panels):
         for learner, runs in learners.items():
             if column in runs[0][1]:
-                _seed_curves(ax, *_seed_columns(runs, column), learner, colours[learner])
-        _frame_axis(ax, switches, segments if ax is axes[0] else None)
+                seed_curves(ax, *_seed_columns(runs, column), learner, colours[learner])
+        frame_axis(ax, switches, segments if ax is axes[0] else None)
         ax.set_ylim(0, 1.02)  # the seeds' band may reach past what an accuracy can be
         ax.set_ylabel("accuracy")
         ax.set_title(f"Per-frame accuracy, {title} ({_over_seeds(len(r) for r in learners.values())})", fontsize=10)
@@ -258,8 +228,8 @@ def plot_theta(learner: str, runs, switches, path, segments=None):
     fig, axes = plt.subplots(len(THETA_PANELS), 1, figsize=(11, 8.5), sharex=True)
     for ax, (title, part) in zip(axes, THETA_PANELS):
         for k, name in enumerate(CLASS_NAMES):
-            ax.plot(frames, columns[f"theta_{part.start + k}"], label=name, linewidth=1, color=CLASS_COLOURS[k])
-        _frame_axis(ax, switches, segments if ax is axes[0] else None)
+            ax.plot(frames, columns[f"theta_{part.start + k}"], label=name, linewidth=1, color=CLASS_LINE_COLOURS[k])
+        frame_axis(ax, switches, segments if ax is axes[0] else None)
         _mark_learner_events(ax, learner, frames, columns, switches)
         ax.set_ylabel("θ")
         ax.set_title(f"{learner}: {title} weights θ[{part.start}..{part.stop - 1}] (seed {runs[0][0]['seed']})",
@@ -268,16 +238,10 @@ def plot_theta(learner: str, runs, switches, path, segments=None):
     _save_plot(fig, axes[0], path, legend_size=7)
 
 
-# Okabe–Ito again, black for `unknown`, so the seven classes of a Θ plot stay apart for colour-blind readers
-CLASS_COLOURS = ("#CC79A7", "#E69F00", "#009E73", "#D55E00", "#56B4E9", "#0072B2", "#000000")
-
-
 def _mark_learner_events(ax, learner, frames, columns, switches):
     """A `partial` learner's freeze (its first switch) and each reset of the learner's state, as dotted lines."""
     if learner.split(":")[0] == "partial" and switches:
-        ax.axvline(switches[0], color="#999999", linestyle=":", linewidth=2)
-        ax.annotate("Θ frozen from here", (switches[0], 0.5), xycoords=("data", "axes fraction"),
-                    xytext=(4, 0), textcoords="offset points", fontsize=8, color="#555555")
+        mark_freeze(ax, switches[0])
     if "learner_resets" in columns:
         for frame in frames[1:][np.diff(columns["learner_resets"]) > 0]:
             ax.axvline(frame, color="#999999", linestyle=":", linewidth=0.8)
@@ -301,8 +265,8 @@ def plot_recovery(learners: dict, switches, recovery_frames, path, colours=None)
                 chosen = (frames["frame"] >= start) & (frames["frame"] < start + recovery_frames)
                 curve[(frames["frame"][chosen] - start).astype(int)] = frames["accuracy"][chosen]
                 curves.append(curve)
-        _seed_curves(ax, offsets, curves, learner, colours[learner])
-    ax.xaxis.set_major_locator(_integer_ticks())
+        seed_curves(ax, offsets, curves, learner, colours[learner])
+    ax.xaxis.set_major_locator(integer_ticks())
     ax.set_ylim(0, 1.02)  # the band may reach past what an accuracy can be
     ax.set_xlabel("frames after the switch")
     ax.set_ylabel("accuracy")
@@ -312,12 +276,6 @@ def plot_recovery(learners: dict, switches, recovery_frames, path, colours=None)
                  f"{interval_label(len(switches) * counts[0]) if len(counts) == 1 else 'mean ± 95 % CI (t)'}",
                  fontsize=10)
     _save_plot(fig, ax, path)
-
-
-def _integer_ticks():
-    from matplotlib.ticker import MaxNLocator
-
-    return MaxNLocator(integer=True)
 
 
 def _save_plot(fig, legend_axes, path, legend_size=8):
@@ -330,29 +288,6 @@ def _save_plot(fig, legend_axes, path, legend_size=8):
     with atomic_open(path) as handle:
         fig.savefig(handle, format="png", dpi=110)
     plt.close(fig)
-
-
-def segment_spans(frames) -> list:
-    """[(name, first frame, last frame)] of a run's segments, in stream order, from its per-frame columns."""
-    names, index = frames["segment"], frames["frame"]
-    starts = [0] + [k for k in range(1, len(names)) if names[k] != names[k - 1]]
-    ends = starts[1:] + [len(names)]
-    return [(str(names[a]), int(index[a]), int(index[b - 1])) for a, b in zip(starts, ends)]
-
-
-def _frame_axis(ax, switches, segments=None):
-    """Integer frame ticks, a dashed black line at every switch, and, when given, each segment's name over
-    its stretch of frames."""
-    ax.xaxis.set_major_locator(_integer_ticks())
-    for k, start in enumerate(switches):
-        ax.axvline(start, color="k", linestyle="--", linewidth=0.8)
-        ax.annotate("switch" if len(switches) == 1 else f"switch {k + 1}", (start, 0.0),
-                    xycoords=("data", "axes fraction"), xytext=(3, 3), textcoords="offset points", fontsize=8)
-    if segments:
-        top = ax.secondary_xaxis("top")
-        top.set_xticks([(first + last) / 2 for _, first, last in segments],
-                       labels=[f"segment {name}" for name, _, _ in segments], fontsize=8, style="italic")
-        top.tick_params(length=0)
 
 
 def write_report(results_dir, metrics=None) -> str:
