@@ -64,13 +64,14 @@ def test_compare_learners_table_and_markdown():
 
 
 def test_reproduce_cells_and_the_leaderboard():
-    mean = float(np.mean(VALUES))
-    low, high = scipy.stats.t.interval(0.95, 4, loc=mean, scale=scipy.stats.sem(VALUES))
-    assert cell(mean, (high - low) / 2) == t_cell(VALUES) and cell(None, None) == "—"
+    assert cell(VALUES) == t_cell(VALUES) and cell(None) == "—" and cell([None, None]) == "—"
+    assert cell([0.7004, None, 0.712]) == "0.700, 0.712"  # an undefined world (JSON null) is left out
     entry = {f"{k}_per_seed": VALUES for k in ("recovery", "final_accuracy", "regret")}
-    board = {"sc": {"headroom": (0.1, 0.02), "losses": {"thesis": {"adagrad": entry}}, "verdict": {"thesis": "."}}}
+    board = {"sc": {"headroom": (0.1, 0.02), "headroom_per_seed": VALUES[:2], "losses": {"thesis": {"adagrad": entry}},
+                    "verdict": {"thesis": "."}}}
     text = leaderboard_markdown(board, "about")
     assert "every cell mean ± 95 % CI (t), n = 5 worlds" in text
+    assert "oracle headroom after the switch 0.610, 0.720;" in text
     assert f"| adagrad | {t_cell(VALUES)} | {t_cell(VALUES)} | {t_cell(VALUES)} |" in text
 
 
@@ -78,3 +79,25 @@ def test_reproduce_cells_and_the_leaderboard():
 def test_the_half_width_holds_for_other_n(n):
     values = np.random.default_rng(n).normal(0.7, 0.05, n)
     assert format_interval(values, digits=5) == t_cell(values, 5) and interval_label(n).endswith(f"n = {n}")
+
+
+def test_plot_bands_are_the_t_interval_and_below_three_values_each_curve():
+    """The report's and reproduce's curves over seeds or worlds (plot_style.seed_curves): the mean inside scipy's t
+    band from three curves on, each curve itself below three."""
+    from cqp_env.reproduce.plots import pyplot
+    from cqp_env.runs.plot_style import seed_curves
+
+    plt = pyplot()
+    curves = np.random.default_rng(0).normal(0.7, 0.05, (3, 4))
+    figure, (ax, few) = plt.subplots(1, 2)
+    seed_curves(ax, range(4), curves, "a", "#000000")
+    (line,) = ax.get_lines()
+    np.testing.assert_allclose(line.get_ydata(), curves.mean(axis=0))
+    edges = ax.collections[0].get_paths()[0].vertices
+    for x, column in enumerate(curves.T):
+        low, high = scipy.stats.t.interval(0.95, 2, loc=column.mean(), scale=scipy.stats.sem(column))
+        at = edges[np.isclose(edges[:, 0], x), 1]
+        assert at.min() == pytest.approx(low) and at.max() == pytest.approx(high)
+    seed_curves(few, range(4), curves[:2], "a", "#000000")
+    assert not few.collections and [list(l.get_ydata()) for l in few.get_lines()] == curves[:2].tolist()
+    plt.close(figure)

@@ -6,10 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from scipy import stats
 
 from cqp_env.cli import main
 from cqp_env.crf import objective, random_problem, solve_relaxed
-from cqp_env.core.metrics import confusion_matrix, student_interval
+from cqp_env.core.metrics import confusion_matrix, scores, student_interval
 from cqp_env.reproduce import chapter3, index
 from cqp_env.reproduce.chapter3.energy import tiny_problems, tiny_study
 from cqp_env.reproduce.chapter3.figures import cqp_trace
@@ -114,6 +115,54 @@ def tiny_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
     chapter3.reproduce(out / "chapter3", TINY, cache_dir=out / ".cache", progress=False, workers=1)
     return out
+
+
+@pytest.fixture(scope="module")
+def three_worlds(tiny_run):
+    """TINY on a third evaluation world beside its two, the frames cache shared."""
+    out = tiny_run / "three"
+    chapter3.reproduce(out / "chapter3", TINY.with_run_seeds((0, 1, 2)), cache_dir=tiny_run / ".cache",
+                       progress=False, workers=1)
+    return out
+
+
+def _world_f1(out, seed, method, weight=1.0):
+    """Macro F1 of a world recomputed from its cached frame records (the frames' confusions pooled)."""
+    saved = json.loads((out / "chapter3" / ".worlds" / "drive-0093" / f"world{3000 + 10 * seed}"
+                        / f"weight_{weight:g}.json").read_text())
+    confusion = sum(np.asarray(r["confusion"]) for r in saved["methods"][method]["frames"] if r["confusion"])
+    return scores(confusion)["macro_f1"]
+
+
+def _cqp_row(markdown):
+    """The cells of the CQP row of the unit-Θ table of table_3_2.md."""
+    return next(line for line in markdown.splitlines() if line.startswith("| CQP |")).split(" | ")[1:]
+
+
+def t_cell(values, signed=False):
+    """'mean ± half' from scipy's own t interval of the mean."""
+    values = np.asarray(values, dtype=float)
+    low, high = stats.t.interval(0.95, len(values) - 1, loc=values.mean(), scale=stats.sem(values))
+    return f"{values.mean():{'+' if signed else ''}.3f} ± {(high - low) / 2:.3f}"
+
+
+def test_two_worlds_print_both_values_and_three_the_t_interval(tiny_run, three_worlds):
+    """The tables print the per-world values below three worlds and scipy's t interval from three on."""
+    for out, seeds in ((tiny_run, (0, 1)), (three_worlds, (0, 1, 2))):
+        cqp = [_world_f1(out, k, "cqp") for k in seeds]  # one drive: a world's score is its seed's value
+        difference = [a - _world_f1(out, k, "unary") for a, k in zip(cqp, seeds)]
+        if len(seeds) == 3:
+            f1, gain, label = t_cell(cqp), t_cell(difference, signed=True), "mean ± 95 % CI (t), n = 3 worlds"
+        else:
+            f1, gain = ", ".join(f"{v:.3f}" for v in cqp), ", ".join(f"{v:+.3f}" for v in difference)
+            label = "values, n = 2 worlds"
+        table = (out / "chapter3" / "table_3_2.md").read_text()
+        assert _cqp_row(table)[3] == f1  # F1 (macro): the thesis prints none beside it
+        assert f"the unaries in F1 ({gain}; {label})" in table
+        energy = (out / "chapter3" / "energy_domination.md").read_text()
+        assert f"| methods | 1 | {f1} |" in energy and label in energy
+        per_class = (out / "chapter3" / "table_3_3.md").read_text()
+        assert label in per_class and (" ± " in per_class) == (len(seeds) == 3)
 
 
 def test_tiny_run_writes_the_design_schema(tiny_run):

@@ -41,16 +41,21 @@ def _specs_file(root):
     return str(path)
 
 
-@pytest.fixture(scope="module")
-def reproduced(tmp_path_factory, tiny_scenario):
-    root = tmp_path_factory.mktemp("chapter4")
+def _tiny_config(root, tiny_scenario, seeds=(0, 1), losses=LOSSES):
+    """The tiny configuration: the shared tiny scenario as both drives, the switch and the leaderboard."""
     (root / "drive.yaml").write_text(yaml.safe_dump(tiny_scenario(**DRIVE), sort_keys=False))
     (root / "switch.yaml").write_text(yaml.safe_dump(tiny_scenario(**SWITCH), sort_keys=False))
-    config = chapter4.Chapter4Config(
-        run_seeds=(0, 1), losses=LOSSES, drives=(("0093", str(root / "drive.yaml")), ("0038", str(root / "drive.yaml"))),
+    return chapter4.Chapter4Config(
+        run_seeds=seeds, losses=losses, drives=(("0093", str(root / "drive.yaml")), ("0038", str(root / "drive.yaml"))),
         switch=str(root / "switch.yaml"), recovery_frames=3, b_values=(1, 2), leaderboard=(str(root / "switch.yaml"),),
         leaderboard_learners=BOARD, final_frames=2, specs_file=_specs_file(root),
         oracle_budget=OracleBudget(fit_frames=3, batch=2, steps=3, checkpoints=1, restarts=0))
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory, tiny_scenario):
+    root = tmp_path_factory.mktemp("chapter4")
+    config = _tiny_config(root, tiny_scenario)
     out = root / "out"
     records = (out / "chapter4" / ".runs" / ".scenarios").resolve()
     read_records = []
@@ -72,10 +77,20 @@ def reproduced(tmp_path_factory, tiny_scenario):
     return out, markdown
 
 
-def _runs(out, scenario, learner, loss):
+@pytest.fixture(scope="module")
+def three_worlds(tmp_path_factory, tiny_scenario):
+    """The tiny configuration on three worlds under one loss."""
+    root = tmp_path_factory.mktemp("chapter4_three")
+    out = root / "out"
+    chapter4.reproduce(out / "chapter4", _tiny_config(root, tiny_scenario, (0, 1, 2), ("thesis",)), workers=1,
+                       progress=False)
+    return out
+
+
+def _runs(out, scenario, learner, loss, seeds=(0, 1)):
     folder = out / "chapter4" / ".runs" / scenario
     summaries, frames = [], []
-    for seed in (0, 1):
+    for seed in seeds:
         stem = folder / f"{learner}__loss={loss}__seed{seed}"
         summaries.append(json.loads(stem.with_name(stem.name + ".json").read_text()))  # a spec's dots are no suffix
         with open(stem.with_name(stem.name + ".csv"), newline="") as handle:
@@ -87,6 +102,46 @@ def _t95(values):
     values = np.asarray(values, dtype=float)
     low, high = stats.t.interval(0.95, len(values) - 1, loc=values.mean(), scale=stats.sem(values))
     return values.mean(), (high - low) / 2
+
+
+def _printed(values, signed=False, digits=3):
+    """A cell as docs/design.md "Intervals" prints it, computed here: scipy's t interval from three values on,
+    the values themselves below."""
+    sign = "+" if signed else ""
+    if len(values) < 3:
+        return ", ".join(f"{v:{sign}.{digits}f}" for v in values)
+    mean, half = _t95(values) if np.ptp(values) > 0 else (values[0], 0.0)  # scipy has no interval of a point
+    return f"{mean:{sign}.{digits}f} ± {half:.{digits}f}"
+
+
+def _row(markdown, start):
+    """The cells of the Markdown table row that starts with `start`."""
+    return next(line for line in markdown.splitlines() if line.startswith(start)).split(" | ")[len(start.split(" | ")):]
+
+
+@pytest.mark.parametrize("worlds", [2, 3])
+def test_tables_print_the_values_below_three_worlds_and_the_t_interval_from_three(reproduced, three_worlds, worlds):
+    out = reproduced[0] if worlds == 2 else three_worlds
+    seeds = tuple(range(worlds))
+    label = "values, n = 2 worlds" if worlds == 2 else "mean ± 95 % CI (t), n = 3 worlds"
+    fixed, _ = _runs(out, "tiny_drive", "frozen", "thesis", seeds)
+    online, _ = _runs(out, "tiny_drive", "adagrad-reset", "thesis", seeds)
+    table = (out / "chapter4" / "table_4_2.md").read_text()
+    assert label in table
+    cells = _row(table, "| 0093 | thesis | fixed Θ (CQP) |")
+    assert cells[3] == _printed([s["macro_f1"] for s in fixed]) + " (0.846)"
+    assert cells[4].rstrip(" |") == _printed([s["accuracy"] for s in fixed])
+    gain = _row(table, "| 0093 | thesis | online − fixed (paired) |")
+    assert gain[3] == _printed([b["macro_f1"] - a["macro_f1"] for a, b in zip(fixed, online)], signed=True) + " (+0.023)"
+    switch = {r: _runs(out, "tiny_switch", learner_slug(spec), "thesis", seeds)[0]
+              for r, spec in chapter4.role_learners("thesis").items()}
+    recovery = _row((out / "chapter4" / "figure_4_9.md").read_text(), "| thesis |")
+    assert recovery[:3] == [_printed([s["recovery"] for s in switch[r]]) for r in ("fixed", "partial", "online")]
+    assert label in (out / "chapter4" / "figure_4_9.md").read_text()
+    board = (out / "leaderboard.md").read_text()
+    assert f"every cell {label}" in board
+    sgd = _runs(out, "tiny_switch", learner_slug(TUNED_SGD), "thesis", seeds)[0]
+    assert _row(board, "| sgd |")[0] == _printed([s["recovery"] for s in sgd])
 
 
 def test_layout_and_schema(reproduced):

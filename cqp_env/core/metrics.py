@@ -165,11 +165,3 @@ def format_sd(values, digits: int = 3) -> str:
     sd = values.std(ddof=1) if len(values) > 1 else float("nan")
     return f"{values.mean():.{digits}f} (sd {sd:.{digits}f}, n = {len(values)})"
 
-
-def format_mean_half(mean, half, digits: int = 3, signed: bool = False) -> str:
-    """A stored (mean, half-width) pair as `format_interval` prints it; '—' for an undefined mean. Result files
-    keep the pair, not the values, so this is how their tables print it beside an `interval_label` header."""
-    if mean is None or not np.isfinite(mean):
-        return "—"
-    sign = "+" if signed else ""
-    return f"{mean:{sign}.{digits}f} ± {half:.{digits}f}"

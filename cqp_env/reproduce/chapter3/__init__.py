@@ -12,6 +12,7 @@ import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 from tqdm.auto import tqdm
 
 from cqp_env.crf.compare import CURVE_SIZES, GENERAL_BUDGET
@@ -26,6 +27,7 @@ from cqp_env.reproduce.chapter3.summary import class_rows, macro_row, metric_row
 from cqp_env.reproduce.chapter3.thesis import thesis_entries
 from cqp_env.reproduce.chapter3.worlds import TEST_DRIVES, TRAINING_DRIVES, UNARIES, World, world_frames
 from cqp_env.reproduce.files import write_item
+from cqp_env.runs.plot_style import curves_label
 
 ALL_METHODS = tuple(METHODS)  # the table's seven and `map`
 
@@ -81,10 +83,10 @@ def reproduce(out, config: Chapter3Config = FULL, cache_dir=None, progress: bool
                 + [Unit(world, 1.0, ALL_METHODS, config.length, config.every) for world in evaluation])
     grid_scores = {(w, world): {m: world_scores(first[(world, w)][m]) for m in ALL_METHODS}
                    for world in training for w in config.grid}
-    curves = {m: {w: float(sum(grid_scores[(w, world)][m]["macro_f1"] for world in training) / len(training))
-                  for w in config.grid} for m in ALL_METHODS}
-    chosen = {m: best_weight({w: [grid_scores[(w, world)][m]["macro_f1"] for world in training]
-                              for w in config.grid}) for m in ALL_METHODS}
+    grid_f1 = {m: {w: [grid_scores[(w, world)][m]["macro_f1"] for world in training] for w in config.grid}
+               for m in ALL_METHODS}  # {method: {weight: macro F1 per training world}}
+    curves = {m: {w: float(np.mean(values)) for w, values in by_weight.items()} for m, by_weight in grid_f1.items()}
+    chosen = {m: best_weight(grid_f1[m]) for m in ALL_METHODS}
 
     # each method at its chosen weight on the evaluation worlds (the MAP at CQP's)
     weight_of = dict(chosen, map=chosen["cqp"])
@@ -142,9 +144,11 @@ def reproduce(out, config: Chapter3Config = FULL, cache_dir=None, progress: bool
                   "chosen": chosen, "world_seeds": table["searched_on"]["world_seeds"],
                   "per_world": {m: {f"{w:g}": {world.name: grid_scores[(w, world)][m]["macro_f1"] for world in training}
                                     for w in config.grid} for m in ALL_METHODS}}
-    write_item(out, "grid_search", grid_table, "## Grid search\n\n" + tables.grid_markdown(curves, chosen, grid_table["world_seeds"]))
-    figures.grid_figure(curves, chosen, out / "grid_search.png",
-                        f"macro F1 against the pairwise weight, training worlds {grid_table['world_seeds']}")
+    write_item(out, "grid_search", grid_table,
+               "## Grid search\n\n" + tables.grid_markdown(grid_f1, chosen, [w.name for w in training]))
+    figures.grid_figure(grid_f1, chosen, out / "grid_search.png",
+                        f"Macro F1 against the pairwise weight: {curves_label(len(training), 'training worlds')}; "
+                        f"{len(config.training_drives)} drives × world seeds {grid_table['world_seeds']}")
 
     energy = energy_domination(config, unit, searched, chosen["cqp"], unit_scores, searched_scores, seeds, drives, metric_row)
     write_item(out, "energy_domination", energy, "## Energy domination\n\n" + tables.energy_markdown(energy))
@@ -163,13 +167,14 @@ def energy_domination(config, unit, searched, weight, unit_scores, searched_scor
     rows = []
     for protocol, results, scores, w in (("methods", unit, unit_scores, 1.0),
                                          ("searched", searched, searched_scores, weight)):
-        cqp, best = (metric_row(scores[m], keys, seeds, drives) for m in ("cqp", "map"))
-        rows.append({"protocol": protocol, "weight": w,
-                     "cqp_f1": (cqp["f1"], cqp["f1_interval"]), "map_f1": (best["f1"], best["f1_interval"]),
-                     "cqp_accuracy": (cqp["accuracy"], cqp["accuracy_interval"]),
-                     "map_accuracy": (best["accuracy"], best["accuracy_interval"]),
-                     "objective": frame_comparison({world: {m: r[m] for m in ("cqp", "map")}
-                                                    for world, r in results.items()})})
+        by_method = {m: metric_row(scores[m], keys, seeds, drives) for m in ("cqp", "map")}
+        row = {"protocol": protocol, "weight": w}
+        for m, metrics in by_method.items():
+            for k in keys:  # (mean, half-width) and the per-seed values the table prints
+                row[f"{m}_{k}"] = (metrics[k], metrics[f"{k}_interval"])
+                row[f"{m}_{k}_per_seed"] = metrics["per_seed"][k]
+        row["objective"] = frame_comparison({world: {m: r[m] for m in ("cqp", "map")} for world, r in results.items()})
+        rows.append(row)
     return {"tiny": tiny_study(tiny_problems(config.tiny_problems), config.tiny_weights), "frames": rows,
             "seeds": seeds, "map": "α-expansion with the laser segments as hard constraints (HOP, γ = 10⁶·|c|)"}
 

@@ -1,5 +1,6 @@
 """Chapter 3's figures as PNG plus their data: CQP's labelling and objective over iterations for one frame
-(Figures 3.9 and 3.10), solve time against m (Figure 3.12), and F1 against the pairwise weight (the grid search)."""
+(Figures 3.9 and 3.10), solve time against m (Figure 3.12), and F1 against the pairwise weight (the grid search),
+lines in the report's Okabe–Ito palette (cqp_env/runs/plot_style.py)."""
 from __future__ import annotations
 
 import json
@@ -10,7 +11,8 @@ import numpy as np
 
 from cqp_env.core.classes import CLASS_COLOURS, CLASS_NAMES
 from cqp_env.core.storage import write_text_atomic
-from cqp_env.reproduce.plots import pyplot, save_figure
+from cqp_env.reproduce.plots import finish, pyplot, save_figure
+from cqp_env.runs.plot_style import OKABE_ITO, integer_ticks, seed_curves
 from cqp_env.crf import objective
 from cqp_env.crf.compare import run_and_report
 from cqp_env.crf.cqp import coefficients, fixed_point_step, initial_mu, relaxed_value
@@ -19,6 +21,11 @@ from cqp_env.reproduce.chapter3.energy import size_accuracy
 # matplotlib is imported inside the figure functions (see reproduce/plots.py): it is slow to load and the tables need none of it
 
 FIGURE_3_9_ITERATIONS = (0, 1, 2, 3, 4, 5, 6, 7, 8)  # the thesis shows iterations up to the 8th, then the last
+# one Okabe–Ito colour per method of Table 3.2 and the MAP (the unaries grey); the MAP also has its own marker, as
+# its curve often lies on HOP's
+METHOD_STYLE = {"unary": (OKABE_ITO[7], "o"), "icm": (OKABE_ITO[1], "o"), "mcmc": (OKABE_ITO[2], "o"),
+                "lbp": (OKABE_ITO[3], "o"), "qp": (OKABE_ITO[4], "o"), "hop": (OKABE_ITO[0], "o"),
+                "cqp": (OKABE_ITO[5], "o"), "map": (OKABE_ITO[6], "x")}
 
 
 @dataclass
@@ -79,16 +86,15 @@ def figure_3_9(problem, trace: Trace, image, path, caption: str) -> Path:
 def figure_3_10(trace: Trace, path, caption: str) -> Path:
     """J(μ) of the relaxation and the discrete constrained objective of its argmax, against iterations."""
     plt = pyplot()
-    figure, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(range(len(trace.relaxed)), trace.relaxed, marker=".", label="relaxed J(μ) (Eq. 3.17)")
-    ax.plot(range(len(trace.discrete)), trace.discrete, marker=".", label="objective of the argmax labelling")
+    figure, ax = plt.subplots(figsize=(8, 4))
+    ax.plot(range(len(trace.relaxed)), trace.relaxed, marker=".", color=OKABE_ITO[4], label="relaxed J(μ) (Eq. 3.17)")
+    ax.plot(range(len(trace.discrete)), trace.discrete, marker=".", color=OKABE_ITO[5],
+            label="objective of the argmax labelling")
+    ax.xaxis.set_major_locator(integer_ticks())
     ax.set_xlabel("iteration")
     ax.set_ylabel("objective (maximised)")
-    ax.set_title(caption, fontsize=9)
     ax.grid(alpha=0.3)
-    ax.legend()
-    figure.tight_layout()
-    return save_figure(figure, path)
+    return finish(figure, ax, caption, path)
 
 
 def write_trace_data(trace: Trace, problem, path, about: dict) -> Path:
@@ -100,23 +106,24 @@ def write_trace_data(trace: Trace, problem, path, about: dict) -> Path:
     return write_text_atomic(path, json.dumps({**about, "iterations": rows}, indent=1))
 
 
-def grid_figure(curves: dict, chosen: dict, path, caption: str) -> Path:
-    """Mean training-world F1 against the pairwise weight, one line per method, its chosen weight marked."""
+def grid_figure(values: dict, chosen: dict, path, caption: str) -> Path:
+    """Training-world F1 against the pairwise weight ({method: {weight: [F1 per world]}}), one line per method:
+    the mean over worlds with its 95 % t band (each world's curve below three), the chosen weight starred."""
     plt = pyplot()
-    figure, ax = plt.subplots(figsize=(8, 4.5))
-    for method, points in curves.items():
+    figure, ax = plt.subplots(figsize=(9, 4.8))
+    for method, points in values.items():
         weights = sorted(points)
-        line, = ax.semilogx(weights, [points[w] for w in weights], marker="o", label=method)
+        colour, marker = METHOD_STYLE[method]
+        seed_curves(ax, weights, np.array([points[w] for w in weights], dtype=np.float64).T, method, colour, marker)
         if method in chosen:
-            ax.plot([chosen[method]], [points[chosen[method]]], marker="*", markersize=14, color=line.get_color())
-    ax.axvline(1.0, color="grey", linestyle=":", linewidth=1)
-    ax.set_xlabel("pairwise weight (unary weight 1; unit Θ at 1)")
-    ax.set_ylabel("macro F1, mean over training worlds")
-    ax.set_title(caption, fontsize=9)
+            ax.plot([chosen[method]], [np.nanmean(points[chosen[method]])], marker="*", markersize=14, color=colour)
+    ax.set_xscale("log")
+    ax.set_ylim(0, 1.02)  # the band may reach past what an F1 can be
+    ax.axvline(1.0, color="#999999", linestyle=":", linewidth=1)
+    ax.set_xlabel("pairwise weight (unary weight 1; unit Θ at 1; ★ the weight chosen by the highest mean)")
+    ax.set_ylabel("macro F1 on training worlds")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5))
-    figure.tight_layout()
-    return save_figure(figure, path)
+    return finish(figure, ax, caption, path)
 
 
 def figure_3_12(folder, sizes, repeats: int, general_budget: float) -> Path:

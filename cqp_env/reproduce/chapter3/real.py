@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from cqp_env.core.metrics import scores
+from cqp_env.core.metrics import INTERVAL_NAME, MIN_INTERVAL_VALUES, interval_label, scores
 from cqp_env.core.storage import write_text_atomic
 from cqp_env.perception.pipeline import model_sets
 from cqp_env.reproduce.calibration_frames import (FramePositions, fit_plda, frame_names, prepared_problems,
@@ -28,7 +28,8 @@ from cqp_env.reproduce.chapter3 import tables, write_item
 from cqp_env.reproduce.chapter3.grid import GRID, best_weight, weight_text
 from cqp_env.reproduce.chapter3.inference import PAIRWISE, TABLE_METHODS, WorldResults, frame_record, theta_for
 from cqp_env.reproduce.chapter3.summary import macro_row
-from cqp_env.reproduce.chapter3.tables import COLUMNS_HEADER, cell, macro_cells, row_agreement
+from cqp_env.reproduce.cells import cell
+from cqp_env.reproduce.chapter3.tables import COLUMNS_HEADER, macro_cells, row_agreement
 from cqp_env.reproduce.chapter3.thesis import METHOD_NAMES, TABLE_3_2, thesis_entries
 from cqp_env.reproduce.chapter3.worlds import plda_problem
 from cqp_env.sources import open_source
@@ -218,7 +219,7 @@ def reproduce(out, real_specs, train_spec=None, cache_dir=None, grid=GRID, progr
                                   "(the pairwise weight may only be searched on training frames)")
     if len(scanned) >= 2:
         table["comparisons"] = {p: tables.paired_differences(table["scanned"][p]) for p in table["scanned"]}
-        table["verdict"] = {p: tables.verdict(c) for p, c in table["comparisons"].items()}
+        table["verdict"] = {p: tables.verdict(c, "frames") for p, c in table["comparisons"].items()}
     table["stand_ins"] = stand_in_rows(out)
     markdown = real_markdown(table)
     write_item(folder, "table_3_2", table, "## Table 3.2 on real KITTI frames\n\n" + markdown)
@@ -232,8 +233,8 @@ def stand_in_rows(out) -> dict | None:
     if not path.is_file():
         return None
     saved = json.loads(path.read_text())
-    return {"file": str(path), "world_seeds": saved.get("world_seeds"), "drives": saved.get("drives"),
-            "frames_per_world": saved.get("frames_per_world"), "methods": saved["methods"]}
+    return {"file": str(path), "seeds": saved["seeds"], "world_seeds": saved.get("world_seeds"),
+            "drives": saved.get("drives"), "frames_per_world": saved.get("frames_per_world"), "methods": saved["methods"]}
 
 
 def real_markdown(table: dict) -> str:
@@ -242,12 +243,14 @@ def real_markdown(table: dict) -> str:
     stand = table.get("stand_ins")
     lines = [f"Real frames: {len(table['frame_names'])} ({', '.join(table['sources'])}); with a scan: "
              f"{len(table['scanned_frame_names'])} ({', '.join(table['scanned_frame_names']) or 'none'}). "
-             f"pLDA {table['pLDA']}. Pairwise: contrast-sensitive (Eq. 3.5). Scored on pixels; mean ± Student-t 95 % "
-             "over frames (n frames per row). Thesis (KITTI, Table 3.2) in brackets — its F1 beside F1 (3.2); "
+             f"pLDA {table['pLDA']}. Pairwise: contrast-sensitive (Eq. 3.5). Scored on pixels; {INTERVAL_NAME} over "
+             f"the row's n frames (the values themselves where n < {MIN_INTERVAL_VALUES}). Thesis (KITTI, Table 3.2) "
+             "in brackets — its F1 beside F1 (3.2); "
              "accuracy is per-class binary accuracy (Table 3.2's column), pixel accuracy the overall one.", ""]
     if stand:
         lines += [f"Stand-ins: `{stand['file']}` (evaluation worlds {stand['world_seeds']}, "
-                  f"{stand['frames_per_world']} frames per world), unit Θ.", ""]
+                  f"{stand['frames_per_world']} frames per world), unit Θ, {interval_label(len(stand['seeds']))} "
+                  "run seeds (each the mean over drives).", ""]
     else:
         lines += ["Stand-ins: none in this results folder (run `cqp-env reproduce --chapter 3` with the same "
                   "`--out` to set them beside).", ""]
@@ -268,14 +271,14 @@ def real_markdown(table: dict) -> str:
             s = (stand or {}).get("methods", {}).get(method, {})
             extra = f" {weight_text(row['pairwise_weight'])} |" if protocol == "searched" else ""
             lines.append(f"| {METHOD_NAMES[method]} | {row['frames']} | {macro_cells(row, TABLE_3_2[method])} | "
-                         f"{cell(s.get('f1'), s.get('f1_interval'))} | {cell(s.get('f1_thesis'), s.get('f1_thesis_interval'))} |"
+                         f"{cell(s.get('per_seed', {}).get('f1'))} | {cell(s.get('per_seed', {}).get('f1_thesis'))} |"
                          + extra)
         lines += [""] + [f"- {row_agreement(m, rows[m], rows['unary'])}" for m in TABLE_METHODS if m in rows] + [""]
         scanned = table["scanned"].get(protocol, {})
         if scanned:
             lines += [f"On the {len(table['scanned_frame_names'])} frames with a scan, every method: "
-                      + "; ".join(f"{METHOD_NAMES[m]} {cell(r['f1'], r['f1_interval'])} macro F1, "
-                                  f"{cell(r['f1_thesis'], r['f1_thesis_interval'])} F1 (3.2)"
+                      + "; ".join(f"{METHOD_NAMES[m]} {cell(r['per_seed']['f1'])} macro F1, "
+                                  f"{cell(r['per_seed']['f1_thesis'])} F1 (3.2)"
                                   for m, r in scanned.items()) + ".", ""]
         if "verdict" in table and protocol in table["verdict"]:
             lines += [f"Paired over the scanned frames ({protocol}): {table['verdict'][protocol]}", ""]

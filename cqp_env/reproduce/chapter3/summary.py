@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from cqp_env.core.metrics import scores
-from cqp_env.reproduce.cells import MACRO, TABLE_CLASSES, interval_entry
+from cqp_env.reproduce.cells import MACRO, TABLE_CLASSES, interval_entry, plain
 from cqp_env.reproduce.chapter3.inference import pooled_confusion
 
 # Table 3.2's row: the macro scores, Table 3.2's own F1 (docs/design.md "The two F1s") and overall pixel accuracy
@@ -29,15 +29,18 @@ def seed_means(per_world: dict, key: str, run_seeds, drives) -> list:
 
 
 def metric_row(per_world: dict, keys: dict, run_seeds, drives) -> dict:
-    """{name: mean, name_interval: half-width, ...} for each `name: scores key`, plus the per-seed values."""
+    """{name: mean, name_interval: half-width, ...} for each `name: scores key`, plus the per-seed values the
+    tables print; per drive, the mean over seeds and the values it is the mean of."""
     row, per_seed = {}, {}
     for name, key in keys.items():
         values = seed_means(per_world, key, run_seeds, drives)
         row[name], row[f"{name}_interval"] = interval_entry(values)
-        per_seed[name] = [v if np.isfinite(v) else None for v in values]
+        per_seed[name] = plain(values)
     row["per_seed"] = per_seed
     row["per_drive"] = {drive: {name: _finite_mean([per_world[(drive, s)][key] for s in run_seeds])
                                 for name, key in keys.items()} for drive in drives}
+    row["per_drive_per_seed"] = {drive: {name: plain([per_world[(drive, s)][key] for s in run_seeds])
+                                         for name, key in keys.items()} for drive in drives}
     return row
 
 

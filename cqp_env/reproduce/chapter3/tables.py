@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from cqp_env.core.metrics import format_mean_half, interval_label, student_interval
+from cqp_env.core.metrics import interval_label
 from cqp_env.reproduce.chapter3.inference import TABLE_METHODS
-from cqp_env.reproduce.cells import MACRO, TABLE_CLASSES, cell
+from cqp_env.reproduce.cells import MACRO, TABLE_CLASSES, cell, interval_entry, plain
 from cqp_env.reproduce.chapter3.thesis import METHOD_NAMES, TABLE_3_2, TABLE_3_3, TABLE_3_3_ORDER
 
 COMPARED = (("cqp", "hop"), ("cqp", "qp"), ("cqp", "unary"))
@@ -19,27 +19,31 @@ def share(value, form: str = ".0%") -> str:
 
 
 def paired_differences(rows: dict) -> dict:
-    """'cqp-hop' etc.: mean and Student-t 95 % interval over run seeds of the per-seed F1 difference."""
+    """'cqp-hop' etc.: the per-seed F1 differences (seeds where both are defined), their mean and Student-t 95 %
+    interval over run seeds."""
     result = {}
     for a, b in COMPARED:
-        pairs = [(x, y) for x, y in zip(rows[a]["per_seed"]["f1"], rows[b]["per_seed"]["f1"])
-                 if x is not None and y is not None]
-        mean, half = student_interval([x - y for x, y in pairs]) if pairs else (None, None)
-        result[f"{a}-{b}"] = {"f1_difference": mean, "f1_difference_interval": half}
+        differences = [x - y for x, y in zip(rows[a]["per_seed"]["f1"], rows[b]["per_seed"]["f1"])
+                       if x is not None and y is not None]
+        mean, half = interval_entry(differences)
+        result[f"{a}-{b}"] = {"f1_difference": mean, "f1_difference_interval": half,
+                              "f1_difference_per_seed": plain(differences)}
     return result
 
 
-def verdict(differences: dict) -> str:
-    """One sentence per comparison: ahead, behind or within the interval."""
+def verdict(differences: dict, unit: str = "worlds") -> str:
+    """One sentence per comparison: ahead, behind or within the 95 % t interval, the differences over `unit`
+    (worlds, or frames) printed as `format_interval` prints them (the values themselves below three)."""
     words = []
     for key, value in differences.items():
         a, b = key.split("-")
         mean, half = value["f1_difference"], value["f1_difference_interval"]
         if mean is None:
             continue
+        values = value["f1_difference_per_seed"]
         state = "beats" if mean - half > 0 else "is behind" if mean + half < 0 else "is level with"
         words.append(f"{a.upper()} {state} {b.upper() if b != 'unary' else 'the unaries'} in F1 "
-                     f"({format_mean_half(mean, half, signed=True)}, mean ± 95 % CI (t) over worlds)")
+                     f"({cell(values, signed=True)}; {interval_label(len(values))} {unit})")
     return "; ".join(words) + "."
 
 
@@ -66,8 +70,8 @@ def row_agreement(method: str, row: dict, unary: dict) -> str:
     mean, half = row.get("f1_thesis"), row.get("f1_thesis_interval") or 0.0
     if mean is None:
         return f"{METHOD_NAMES[method]}: not scored."
-    words = [f"{METHOD_NAMES[method]}: F1 (3.2) {mean:.3f} ± {half:.3f} against the thesis's {thesis:.3f} "
-             f"({'inside' if abs(mean - thesis) <= half else 'outside'} the interval)"]
+    words = [f"{METHOD_NAMES[method]}: F1 (3.2) {cell(row['per_seed']['f1_thesis'])} against the thesis's "
+             f"{thesis:.3f} ({'inside' if abs(mean - thesis) <= half else 'outside'} its 95 % t interval)"]
     if method != "unary" and unary.get("f1_thesis") is not None:
         lift, thesis_lift = mean - unary["f1_thesis"], thesis - TABLE_3_2["unary"]["f1_thesis"][0]
         same = "the same sign as" if np.sign(lift) == np.sign(thesis_lift) else "the opposite sign to"
@@ -76,11 +80,11 @@ def row_agreement(method: str, row: dict, unary: dict) -> str:
 
 
 def macro_cells(row: dict, thesis: dict | None = None) -> str:
-    """A Table 3.2 row's cells: precision, recall, per-class accuracy, macro F1, F1 (3.2) and pixel accuracy, ours ±
-    95 %, with the thesis's value in brackets where the thesis prints one (its F1 beside F1 (3.2))."""
+    """A Table 3.2 row's cells: precision, recall, per-class accuracy, macro F1, F1 (3.2) and pixel accuracy, ours
+    from the per-seed values, with the thesis's value in brackets where the thesis prints one (its F1 beside F1 (3.2))."""
     cells = []
     for k in TABLE_COLUMNS:
-        text = cell(row.get(k), row.get(f"{k}_interval"))
+        text = cell(row["per_seed"].get(k))
         if thesis is not None and k in thesis:
             text += f" ({thesis[k][0]:.3f})"
         cells.append(text)
@@ -113,7 +117,7 @@ def table_3_2_markdown(table: dict) -> str:
     for method in TABLE_METHODS:
         row, unit = table["searched"][method], table["methods"][method]
         lines.append(f"| {METHOD_NAMES[method]} | {row['pairwise_weight']:g} | {1 / row['pairwise_weight']:g} | "
-                     f"{macro_cells(row)} | {cell(unit['f1'], unit['f1_interval'])} |")
+                     f"{macro_cells(row)} | {cell(unit['per_seed']['f1'])} |")
     lines += ["", "Paired over worlds, searched weights: " + table["verdict"]["searched"], ""]
     return "\n".join(lines)
 
@@ -121,7 +125,7 @@ def table_3_2_markdown(table: dict) -> str:
 def table_3_3(rows: dict, searched_rows: dict) -> dict:
     """Table 3.3's JSON: per class, HOP and CQP under both protocols, the thesis's beside."""
     def strip(row):
-        return {k: row[k] for k in row if k != "per_drive"}
+        return {k: row[k] for k in row if k not in ("per_drive", "per_drive_per_seed")}
 
     return {"classes": {name: {"methods": {m: strip(rows[m][name]) for m in ("hop", "cqp")},
                                "searched": {m: strip(searched_rows[m][name]) for m in ("hop", "cqp")},
@@ -130,27 +134,32 @@ def table_3_3(rows: dict, searched_rows: dict) -> dict:
 
 
 def table_3_3_markdown(table: dict, protocol: str = "methods") -> str:
-    """Per class, HOP and CQP side by side, ours as mean ± 95 % CI (t) over worlds, the thesis's in brackets."""
+    """Per class, HOP and CQP side by side, ours over worlds as `format_interval` prints them, the thesis's in
+    brackets."""
     head = " | ".join(f"{k} HOP | {k} CQP" for k in MACRO)
-    lines = [f"| class | {head} |", "|---|" + "---|" * (2 * len(MACRO))]
+    lines = [f"Run seeds {table['seeds']}, evaluation worlds {table['world_seeds']}; {interval_label(len(table['seeds']))} "
+             "worlds (each world: the mean over drives); thesis (KITTI, Table 3.3) in brackets.", "",
+             f"| class | {head} |", "|---|" + "---|" * (2 * len(MACRO))]
     for name, entry in table["classes"].items():
         cells = []
         for k in MACRO:
             for m in ("hop", "cqp"):
                 row = entry[protocol][m]
-                cells.append(f"{cell(row[k], row[f'{k}_interval'])} ({entry['thesis'][m][k]:.3f})")
+                cells.append(f"{cell(row['per_seed'][k])} ({entry['thesis'][m][k]:.3f})")
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
-def grid_markdown(curves: dict, chosen: dict, worlds) -> str:
-    """The grid search: mean training-world F1 per method and weight, the chosen weight in bold."""
-    weights = sorted({w for points in curves.values() for w in points}, reverse=True)
-    lines = [f"Mean macro F1 over training worlds {worlds} (unary weight 1; the chosen weight in bold).", "",
+def grid_markdown(values: dict, chosen: dict, worlds) -> str:
+    """The grid search: training-world macro F1 per method and weight ({method: {weight: [F1 per world]}}) over
+    the worlds, the chosen weight (the highest mean) in bold."""
+    weights = sorted({w for points in values.values() for w in points}, reverse=True)
+    lines = [f"Macro F1 over training worlds {worlds}, {interval_label(len(worlds))} worlds (unary weight 1; the "
+             "chosen weight, the highest mean, in bold).", "",
              "| method | " + " | ".join(f"w = {w:g}" for w in weights) + " |", "|---|" + "---|" * len(weights)]
-    for method, points in curves.items():
+    for method, points in values.items():
         lines.append(f"| {method} | " + " | ".join(
-            (f"**{points[w]:.3f}**" if chosen.get(method) == w else f"{points[w]:.3f}") if w in points else "—"
+            (f"**{cell(points[w])}**" if chosen.get(method) == w else cell(points[w])) if w in points else "—"
             for w in weights) + " |")
     return "\n".join(lines)
 
@@ -167,12 +176,13 @@ def energy_markdown(energy: dict) -> str:
         lines.append(f"| {weight} | {a['unary']:.3f} | {a['cqp']:.3f} | {a['map']:.3f} | {a['exact']:.3f} | "
                      f"{s['cqp_better']:.0%} | {s['cqp_worse']:.0%} | {s['cqp_objective_ratio']:.3f} | "
                      f"{s['map_is_exact']:.0%} |")
-    lines += ["", "**Evaluation frames** (the frames of Table 3.2; F1 and accuracy, mean ± 95 % CI (t) over worlds):", "",
+    lines += ["", f"**Evaluation frames** (the frames of Table 3.2; F1 and accuracy, {interval_label(len(energy['seeds']))} "
+              "worlds):", "",
               "| protocol | pairwise weight | CQP F1 | MAP F1 | CQP accuracy | MAP accuracy | frames where MAP objective ≥ CQP's | "
               "MAP objective gain |", "|---|---|---|---|---|---|---|---|"]
     for row in energy["frames"]:
-        lines.append(f"| {row['protocol']} | {row['weight']:g} | {cell(*row['cqp_f1'])} | {cell(*row['map_f1'])} | "
-                     f"{cell(*row['cqp_accuracy'])} | {cell(*row['map_accuracy'])} | "
+        lines.append(f"| {row['protocol']} | {row['weight']:g} | " + " | ".join(
+                     cell(row[f"{k}_per_seed"]) for k in ("cqp_f1", "map_f1", "cqp_accuracy", "map_accuracy")) + " | "
                      f"{share(row['objective']['map_objective_at_least_cqp'])} | "
                      f"{share(row['objective']['map_objective_gain'], '+.1%')} |")
     return "\n".join(lines)

@@ -34,6 +34,7 @@ from cqp_env.reproduce.chapter4.leaderboard import leaderboard, leaderboard_mark
 from cqp_env.reproduce.chapter4.runs import fit_oracles, prepare_worlds
 from cqp_env.reproduce.chapter4.tables import figure_summary_markdown
 from cqp_env.runs.learner_specs import LEARNERS_PATH, tuned_specs
+from cqp_env.runs.plot_style import curves_label
 from cqp_env.runs.runner import sweep
 
 DRIVES = ("drive_0071", "drive_0095", "drive_0038", "drive_0093")
@@ -217,6 +218,7 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
                 f"{spec.env.B}{extra}; {interval_label(len(seeds))} worlds"
                 + ("; thesis (KITTI) in brackets." if thesis else "."))
 
+    over = f"{curves_label(len(seeds), 'worlds')}, run seeds {seeds}"  # what every figure's curves are
     drive_runs = {d: {loss: {r: get(("drive", d, r, loss)) for r in ("fixed", "online")} for loss in losses}
                   for d in plan_.drives}
     drive_oracles = {d: oracles(p) for d, p in plan_.drives.items()}
@@ -235,11 +237,11 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
         sections.append("## Table 4.3\n\n" + text)
 
         data = items.figure_4_2(drive_runs[c], drive_oracles[c])
-        figures.figure_4_2(data, out / "figure_4_2.png", f"drive_{c}: per-frame accuracy, mean over worlds {seeds}")
+        figures.figure_4_2(data, out / "figure_4_2.png", f"drive_{c}: per-frame accuracy, {over}")
         sections.append(_figure(out, "figure_4_2", "Figure 4.2", data, provenance, about(plan_.drives[c])))
 
     data = items.figure_4_6(drive_runs, losses)
-    figures.figure_4_6(data, out / "figure_4_6.png", f"online − fixed accuracy per frame, mean over worlds {seeds}")
+    figures.figure_4_6(data, out / "figure_4_6.png", f"Online − fixed accuracy per frame (paired by world), {over}")
     sections.append(_figure(out, "figure_4_6", "Figure 4.6", data, provenance,
                             "\n".join(f"- {about(p)}" for p in plan_.drives.values())))
 
@@ -247,19 +249,18 @@ def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", worker
     switch, window = switch_spec.switch_frames()[0], switch_spec.recovery_frames
     switch_runs = {loss: {r: get(("switch", r, loss)) for r in LEARNERS} for loss in losses}
     data = items.figure_4_8({loss: by["online"] for loss, by in switch_runs.items()}, switch, window)
-    figures.figure_4_8(data, out / "figure_4_8.png", f"{switch_spec.name}: online CQP's Θ, mean over worlds {seeds}")
+    figures.figure_4_8(data, out / "figure_4_8.png", f"{switch_spec.name}: online CQP's Θ, {over}")
     sections.append(_figure(out, "figure_4_8", "Figure 4.8", data, provenance, about(plan_.switch)))
 
     data = items.figure_4_9(switch_runs, oracles(plan_.switch), switch, window)
-    figures.figure_4_9(data, out / "figure_4_9.png", f"{switch_spec.name}: the {window} frames after the switch, "
-                       f"mean over worlds {seeds}")
+    figures.figure_4_9(data, out / "figure_4_9.png", f"{switch_spec.name}: the {window} frames after the switch, {over}")
     sections.append(_figure(out, "figure_4_9", "Figure 4.9", data, provenance, about(plan_.switch),
                             tables.figure_4_9_markdown(data)))
 
     b = config.b_drive
     data = items.figure_4_10({loss: {v: get(("B", int(v), loss)) for v in config.b_values} for loss in losses},
                              {loss: drive_runs[b][loss]["fixed"] for loss in losses}, drive_oracles[b])
-    figures.figure_4_10(data, out / "figure_4_10.png", f"drive_{b}: online CQP against B, worlds {seeds}")
+    figures.figure_4_10(data, out / "figure_4_10.png", f"drive_{b}: online CQP against B, {over}")
     sections.append(_figure(out, "figure_4_10", "Figure 4.10", data, provenance,
                             about(plan_.drives[b], f" (the figure varies B over {list(config.b_values)})"),
                             tables.figure_4_10_markdown(data)))

@@ -10,16 +10,14 @@ from __future__ import annotations
 import numpy as np
 
 from cqp_env.core.classes import N_CLASSES
+from cqp_env.core.metrics import interval_label
 from cqp_env.reproduce.chapter4.runs import oracle_frame_accuracy
-from cqp_env.reproduce.cells import MACRO, TABLE_CLASSES, interval_entry
+from cqp_env.reproduce.cells import MACRO, TABLE_CLASSES, cell, interval_entry, plain
 from cqp_env.reproduce.chapter4.thesis import TABLE_4_2, TABLE_4_3
+from cqp_env.runs.plot_style import segment_spans
 
 TABLE_KEYS = {**MACRO, "pixel_accuracy": "accuracy"}  # Table 4.2's four, plus overall accuracy (the oracle's)
 THETA_SHOWN = tuple(range(2 * N_CLASSES))  # Figure 4.8: unary[0..6] and on_diag[0..6]
-
-
-def _plain(values) -> list:
-    return [float(v) if np.isfinite(v) else None for v in values]
 
 
 def row(runs, keys: dict) -> dict:
@@ -28,7 +26,7 @@ def row(runs, keys: dict) -> dict:
     for name, key in keys.items():
         values = [float(summary.get(key, np.nan)) for summary, _ in runs]
         result[name], result[f"{name}_interval"] = interval_entry(values)
-        per_seed[name] = _plain(values)
+        per_seed[name] = plain(values)
     result["per_seed"] = per_seed
     return result
 
@@ -40,7 +38,7 @@ def paired(a_runs, b_runs, key: str, column: bool = False) -> dict:
 
     differences = [value(b) - value(a) for a, b in zip(a_runs, b_runs)]
     mean, half = interval_entry(differences)
-    return {"difference": mean, "interval": half, "per_seed": _plain(differences)}
+    return {"difference": mean, "interval": half, "per_seed": plain(differences)}
 
 
 def oracle_row(oracles, segment: int | None = None) -> dict:
@@ -49,27 +47,38 @@ def oracle_row(oracles, segment: int | None = None) -> dict:
         chosen = oracle["segments"] if segment is None else [oracle["segments"][segment]]
         return float(np.average([s[which][key] for s in chosen], weights=[s["frames"] for s in chosen]))
 
+    values = {f"{which}_{key}": [pick(o, which, key) for o in oracles]
+              for which in ("oracle", "frozen", "loss_oracle") for key in ("accuracy", "macro_f1")}
+    values["headroom"] = [pick(o, "oracle", "accuracy") - pick(o, "frozen", "accuracy") for o in oracles]
     result = {}
-    for which in ("oracle", "frozen", "loss_oracle"):
-        for key in ("accuracy", "macro_f1"):
-            result[f"{which}_{key}"], result[f"{which}_{key}_interval"] = interval_entry(
-                [pick(o, which, key) for o in oracles])
-    result["headroom"], result["headroom_interval"] = interval_entry(
-        [pick(o, "oracle", "accuracy") - pick(o, "frozen", "accuracy") for o in oracles])
+    for name, per_seed in values.items():
+        result[name], result[f"{name}_interval"] = interval_entry(per_seed)
+    result["per_seed"] = {name: plain(per_seed) for name, per_seed in values.items()}
     return result
 
 
+def curves_entry(x, curves, axis: str = "frames") -> dict:
+    """Per point of `x` (named `axis`), the mean over worlds and its interval, and each world's curve
+    (`per_seed`, what the figures draw the band from, or draw themselves below three worlds)."""
+    curves = np.atleast_2d(np.asarray(curves, dtype=np.float64))
+    pairs = [interval_entry(column) for column in curves.T]
+    return {axis: [int(v) for v in x], "mean": [p[0] for p in pairs], "interval": [p[1] for p in pairs],
+            "per_seed": [plain(curve) for curve in curves]}
+
+
 def band(runs, column: str) -> dict:
-    """Per frame, the mean over worlds of a per-frame column and its interval (frames of the first run)."""
+    """Per frame, the mean over worlds of a per-frame column, its interval and each world's values (frames of
+    the first run)."""
     frames = runs[0][1]["frame"]
-    stacked = np.vstack([frames_of[column] if column in frames_of else np.full(len(frames), np.nan)
-                         for _, frames_of in runs])
-    means, halves = [], []
-    for values in stacked.T:
-        mean, half = interval_entry(values)
-        means.append(mean)
-        halves.append(half)
-    return {"frames": frames.astype(int).tolist(), "mean": means, "interval": halves}
+    return curves_entry(frames, [frames_of[column] if column in frames_of else np.full(len(frames), np.nan)
+                                 for _, frames_of in runs])
+
+
+def stream_axis(runs) -> dict:
+    """What a figure over a scenario's frames marks: its switches and its segments' names and frames (first run)."""
+    summary, frames = runs[0]
+    return {"switches": [int(s) for s in summary.get("switch_frames") or []],
+            "segments": [list(span) for span in segment_spans(frames)]}
 
 
 def table_4_2(drive_runs: dict, drive_oracles: dict, losses) -> dict:
@@ -136,7 +145,8 @@ def agreement_4_3(classes: dict, losses) -> str:
 def figure_4_2(losses_runs: dict, oracles) -> dict:
     """Figure 4.2: per-frame accuracy overall, with and without reference labels, fixed and online, per loss."""
     columns = ("accuracy", "accuracy_referenced", "accuracy_unreferenced")
-    data = {"losses": {}, "oracle": _oracle_band(oracles)}
+    data = {"losses": {}, "oracle": _oracle_band(oracles),
+            **stream_axis(next(iter(losses_runs.values()))["fixed"])}
     for loss, pair in losses_runs.items():
         data["losses"][loss] = {
             learner: {c: band(runs, c) for c in columns} for learner, runs in pair.items()}
@@ -147,16 +157,19 @@ def figure_4_2(losses_runs: dict, oracles) -> dict:
     for loss, entry in data["losses"].items():
         gap, gain = entry["gap"]["online"], entry["online_gain"]
         words.append(f"under the {loss} loss, referenced − unreferenced accuracy (online) is "
-                     f"{_points(gap['difference'])} ± {_points_abs(gap['interval'])} points and online − fixed "
-                     f"accuracy is {_points(gain['accuracy']['difference'])} ± {_points_abs(gain['accuracy']['interval'])} "
+                     f"{_points_cell(gap['per_seed'])} and online − fixed "
+                     f"accuracy is {_points_cell(gain['accuracy']['per_seed'])} "
                      f"overall, {_points(gain['accuracy_unreferenced']['difference'])} on unreferenced superpixels")
     data["agreement"] = ("The thesis finds referenced superpixels a little more accurate than the rest and online "
                          "above fixed on both; here " + "; ".join(words) + ".")
     return data
 
 
-def _points_abs(value) -> str:
-    return "n/a" if value is None else f"{100 * value:.1f}"
+def _points_cell(per_seed) -> str:
+    """Per-world differences in points (×100) as `format_interval` prints them, with what they are over."""
+    values = [np.nan if v is None else 100 * v for v in per_seed]
+    n = int(np.isfinite(values).sum())
+    return f"{cell(values, 1, signed=True)} points ({interval_label(n)} worlds)" if n else "n/a"
 
 
 def paired_columns(runs, a: str, b: str) -> dict:
@@ -164,26 +177,24 @@ def paired_columns(runs, a: str, b: str) -> dict:
     differences = [float(np.nanmean(frames[b]) - np.nanmean(frames[a])) if a in frames and b in frames else np.nan
                    for _, frames in runs]
     mean, half = interval_entry(differences)
-    return {"difference": mean, "interval": half, "per_seed": _plain(differences)}
+    return {"difference": mean, "interval": half, "per_seed": plain(differences)}
 
 
 def _oracle_band(oracles) -> dict:
+    """The oracle Θ's per-frame accuracy over the whole stream, over worlds."""
     stacked = np.vstack([oracle_frame_accuracy(o) for o in oracles])
-    pairs = [interval_entry(column) for column in stacked.T]
-    return {"mean": [p[0] for p in pairs], "interval": [p[1] for p in pairs]}
+    return curves_entry(range(stacked.shape[1]), stacked)
 
 
 def relative_accuracy(fixed, online) -> dict:
     """Figure 4.6's series: per frame, online − fixed accuracy, mean and interval over worlds; and per world the
     mean over frames, the share of frames above zero and the interval of the per-world means."""
-    frames = fixed[0][1]["frame"]
     per_world = np.vstack([b[1]["accuracy"] - a[1]["accuracy"] for a, b in zip(fixed, online)])
-    pairs = [interval_entry(column) for column in per_world.T]
     world_means = [float(np.nanmean(w)) for w in per_world]
     mean, half = interval_entry(world_means)
     finite = per_world[np.isfinite(per_world)]
-    return {"frames": frames.astype(int).tolist(), "mean": [p[0] for p in pairs], "interval": [p[1] for p in pairs],
-            "world_means": _plain(world_means), "mean_gain": mean, "mean_gain_interval": half,
+    return {**curves_entry(fixed[0][1]["frame"], per_world), **stream_axis(fixed),
+            "world_means": plain(world_means), "mean_gain": mean, "mean_gain_interval": half,
             "positive_share": float(np.mean(finite > 0)) if finite.size else None}
 
 
@@ -214,22 +225,23 @@ def theta_steps(runs, switch: int, window: int) -> dict:
         before.append(float(np.mean(steps[(index > switch - window) & (index < switch)])) if switch > 1 else np.nan)
         after.append(float(np.mean(steps[(index >= switch) & (index < switch + window)])))
     return {"before": interval_entry(before), "after": interval_entry(after),
-            "per_seed": {"before": _plain(before), "after": _plain(after)}}
+            "per_seed": {"before": plain(before), "after": plain(after)}}
 
 
 def figure_4_8(losses_runs: dict, switch: int, window: int) -> dict:
     """Figure 4.8: the online learner's unary and on-diagonal Θ across the switch (mean over worlds), and how
     far Θ moves per frame before and after it."""
-    data = {"switch": switch, "window": window, "losses": {}}
+    data = {"switch": switch, "window": window, "losses": {}, **stream_axis(next(iter(losses_runs.values())))}
     for loss, runs in losses_runs.items():
         data["losses"][loss] = {"theta": {f"theta_{i}": band(runs, f"theta_{i}") for i in THETA_SHOWN},
                                 "first_world": {f"theta_{i}": runs[0][1][f"theta_{i}"].tolist() for i in THETA_SHOWN},
                                 "steps": theta_steps(runs, switch, window)}
     words = []
     for loss, entry in data["losses"].items():
-        (b, bh), (a, ah) = entry["steps"]["before"], entry["steps"]["after"]
-        words.append(f"under the {loss} loss Θ moves {_num(a)} ± {_num(ah)} (L1) per frame in the {window} frames "
-                     f"after the switch against {_num(b)} ± {_num(bh)} before")
+        steps = entry["steps"]["per_seed"]
+        words.append(f"under the {loss} loss Θ moves {cell(steps['after'])} (L1) per frame in the {window} frames "
+                     f"after the switch against {cell(steps['before'])} before "
+                     f"({interval_label(len(steps['after']))} worlds)")
     data["agreement"] = "The thesis's Θ jumps at the switch and settles; here " + "; ".join(words) + "."
     return data
 
@@ -246,17 +258,17 @@ def recovery_curve(runs, switch: int, length: int) -> dict:
         chosen = (frames["frame"] >= switch) & (frames["frame"] < switch + length)
         curve[(frames["frame"][chosen] - switch).astype(int)] = frames["accuracy"][chosen]
         curves.append(curve)
-    pairs = [interval_entry(c) for c in np.vstack(curves).T]
-    return {"offsets": list(range(length)), "mean": [p[0] for p in pairs], "interval": [p[1] for p in pairs]}
+    return curves_entry(range(length), curves, "offsets")
 
 
 def figure_4_9(losses_runs: dict, oracles, switch: int, length: int) -> dict:
     """Figure 4.9: fixed, partial and online over the first frames after the switch, recovery per world and the
     paired differences; the oracle's Θ on the same frames."""
     oracle = np.vstack([oracle_frame_accuracy(o)[switch:switch + length] for o in oracles])
+    recovery = np.nanmean(oracle, axis=1)
     data = {"switch": switch, "frames_after": length, "losses": {},
-            "oracle": {"mean": [interval_entry(c)[0] for c in oracle.T],
-                       "recovery": interval_entry(np.nanmean(oracle, axis=1))}}
+            "oracle": {**curves_entry(range(length), oracle, "offsets"), "recovery": interval_entry(recovery),
+                       "recovery_per_seed": plain(recovery)}}
     for loss, by_learner in losses_runs.items():
         entry = {"curves": {n: recovery_curve(r, switch, length) for n, r in by_learner.items()},
                  "recovery": {n: row(r, {"recovery": "recovery"}) for n, r in by_learner.items()}}
@@ -266,9 +278,8 @@ def figure_4_9(losses_runs: dict, oracles, switch: int, length: int) -> dict:
     words = []
     for loss, entry in data["losses"].items():
         d = entry["differences"]
-        words.append(f"under the {loss} loss online − fixed recovery is {_points(d['online-fixed']['difference'])} ± "
-                     f"{_points_abs(d['online-fixed']['interval'])} points and online − partial "
-                     f"{_points(d['online-partial']['difference'])} ± {_points_abs(d['online-partial']['interval'])}")
+        words.append(f"under the {loss} loss online − fixed recovery is {_points_cell(d['online-fixed']['per_seed'])} "
+                     f"and online − partial {_points_cell(d['online-partial']['per_seed'])}")
     data["agreement"] = ("The thesis finds online > partial > fixed after the switch; here " + "; ".join(words)
                          + f"; the oracle's fixed Θ reaches {_num(data['oracle']['recovery'][0])}.")
     return data

@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 
 from cqp_env.runs.report import frame_regret
-from cqp_env.core.metrics import format_interval, interval_label
-from cqp_env.reproduce.cells import cell, interval_entry
+from cqp_env.core.metrics import interval_label
+from cqp_env.reproduce.cells import cell, interval_entry, plain
 
 
 def learner_entry(runs, oracles, final_frames: int) -> dict:
@@ -19,14 +19,13 @@ def learner_entry(runs, oracles, final_frames: int) -> dict:
     entry = {}
     for name, values in (("recovery", recovery), ("final_accuracy", final), ("regret", regret)):
         entry[name], entry[f"{name}_interval"] = interval_entry(values)
-        entry[f"{name}_per_seed"] = [v if np.isfinite(v) else None for v in values]
+        entry[f"{name}_per_seed"] = plain(values)
     return entry
 
 
-def headroom(oracles) -> tuple:
-    """The oracle's headroom over Θ = 1 on the last segment (after the last switch), mean and interval."""
-    return interval_entry([o["segments"][-1]["oracle"]["accuracy"] - o["segments"][-1]["frozen"]["accuracy"]
-                           for o in oracles])
+def headroom(oracles) -> list:
+    """The oracle's headroom over Θ = 1 on the last segment (after the last switch), per world."""
+    return [o["segments"][-1]["oracle"]["accuracy"] - o["segments"][-1]["frozen"]["accuracy"] for o in oracles]
 
 
 def leaderboard(board_runs: dict, board_oracles: dict, final_frames: int) -> dict:
@@ -34,8 +33,9 @@ def leaderboard(board_runs: dict, board_oracles: dict, final_frames: int) -> dic
     result = {}
     for scenario, by_loss in board_runs.items():
         oracles = board_oracles[scenario]
-        room = headroom(oracles)
-        entry = {"headroom": room, "losses": {}, "verdict": {}}
+        per_world = headroom(oracles)
+        room = interval_entry(per_world)
+        entry = {"headroom": room, "headroom_per_seed": plain(per_world), "losses": {}, "verdict": {}}
         for loss, by_learner in by_loss.items():
             rows = {name: learner_entry(runs, oracles, final_frames) for name, runs in by_learner.items()}
             entry["losses"][loss] = dict(sorted(rows.items(), key=lambda kv: (-_value(kv[1]["recovery"]), kv[0])))
@@ -80,7 +80,7 @@ def leaderboard_markdown(board: dict, about: str) -> str:
     for scenario, entry in board.items():
         losses = list(entry["losses"])
         worlds = len(next(iter(entry["losses"][losses[0]].values()))["recovery_per_seed"])
-        parts.append(f"### {scenario} (oracle headroom after the switch {cell(*entry['headroom'])}; every cell "
+        parts.append(f"### {scenario} (oracle headroom after the switch {cell(entry['headroom_per_seed'])}; every cell "
                      f"{interval_label(worlds)} worlds)")
         lines = ["| learner | " + " | ".join(f"{h} ({loss})" for loss in losses
                                              for h in ("recovery", "final accuracy", "regret")) + " |",
@@ -89,7 +89,7 @@ def leaderboard_markdown(board: dict, about: str) -> str:
             cells = []
             for loss in losses:
                 r = entry["losses"][loss].get(learner)
-                cells += ["—"] * 3 if r is None else [format_interval(r[f"{k}_per_seed"])
+                cells += ["—"] * 3 if r is None else [cell(r[f"{k}_per_seed"])
                                                       for k in ("recovery", "final_accuracy", "regret")]
             lines.append(f"| {learner} | " + " | ".join(cells) + " |")
         parts.append("\n".join(lines))

@@ -1,13 +1,13 @@
-"""Chapter 4's items as Markdown: ours as mean ± 95 % CI (t) over worlds, the thesis's value in brackets, the
-oracle row, and each item's sentence on agreement."""
+"""Chapter 4's items as Markdown: ours over worlds from the per-world values as `format_interval` prints them
+(mean ± 95 % CI (t), the values themselves below three worlds), the thesis's value in brackets, the oracle row,
+and each item's sentence on agreement."""
 from __future__ import annotations
 
-from cqp_env.core.metrics import format_mean_half
 from cqp_env.reproduce.cells import MACRO, cell
 
 
 def _gain(entry) -> str:
-    return "—" if entry["difference"] is None else format_mean_half(entry["difference"], entry["interval"], signed=True)
+    return cell(entry["per_seed"], signed=True)
 
 
 def table_4_2_markdown(table: dict, about: str) -> str:
@@ -19,16 +19,15 @@ def table_4_2_markdown(table: dict, about: str) -> str:
         for loss, rows in entry["losses"].items():
             for name, label in (("fixed", "fixed Θ (CQP)"), ("online", "online CQP")):
                 r = rows[name]
-                cells = [f"{cell(r[k], r[f'{k}_interval'])}" + (f" ({thesis[k][name]:.3f})" if thesis else "")
-                         for k in MACRO]
+                cells = [cell(r["per_seed"][k]) + (f" ({thesis[k][name]:.3f})" if thesis else "") for k in MACRO]
                 lines.append(f"| {drive} | {loss} | {label} | " + " | ".join(cells)
-                             + f" | {cell(r['pixel_accuracy'], r['pixel_accuracy_interval'])} |")
+                             + f" | {cell(r['per_seed']['pixel_accuracy'])} |")
             cells = [_gain(rows["gain"][k]) + (f" ({thesis[k]['gain']:+.3f})" if thesis else "") for k in MACRO]
             lines.append(f"| {drive} | {loss} | online − fixed (paired) | " + " | ".join(cells)
                          + f" | {_gain(rows['gain']['pixel_accuracy'])} |")
-        o = entry["oracle"]
-        lines.append(f"| {drive} | — | oracle Θ (hindsight) | — | — | — | {cell(o['oracle_macro_f1'], o['oracle_macro_f1_interval'])} "
-                     f"| {cell(o['oracle_accuracy'], o['oracle_accuracy_interval'])} |")
+        o = entry["oracle"]["per_seed"]
+        lines.append(f"| {drive} | — | oracle Θ (hindsight) | — | — | — | {cell(o['oracle_macro_f1'])} "
+                     f"| {cell(o['oracle_accuracy'])} |")
     return "\n".join(lines + ["", table["agreement"]])
 
 
@@ -42,7 +41,7 @@ def table_4_3_markdown(table: dict, about: str) -> str:
             for k in MACRO:
                 for which in ("fixed", "online"):
                     r = rows[which]
-                    cells.append(f"{cell(r[k], r[f'{k}_interval'])} ({entry['thesis'][k][which]:.3f})")
+                    cells.append(f"{cell(r['per_seed'][k])} ({entry['thesis'][k][which]:.3f})")
             lines.append(f"| {name} | {loss} | " + " | ".join(cells) + " |")
     return "\n".join(lines + ["", table["agreement"]])
 
@@ -57,11 +56,9 @@ def figure_4_9_markdown(data: dict) -> str:
     lines = ["| loss | fixed Θ | partial online | online | online − fixed | online − partial |", "|---|---|---|---|---|---|"]
     for loss, entry in data["losses"].items():
         r, d = entry["recovery"], entry["differences"]
-        lines.append(f"| {loss} | " + " | ".join(cell(r[n]["recovery"], r[n]["recovery_interval"])
-                                                 for n in ("fixed", "partial", "online"))
+        lines.append(f"| {loss} | " + " | ".join(cell(r[n]["per_seed"]["recovery"]) for n in ("fixed", "partial", "online"))
                      + f" | {_gain(d['online-fixed'])} | {_gain(d['online-partial'])} |")
-    mean, half = data["oracle"]["recovery"]
-    lines.append(f"| oracle Θ (hindsight) | {cell(mean, half)} | | | | |")
+    lines.append(f"| oracle Θ (hindsight) | {cell(data['oracle']['recovery_per_seed'])} | | | | |")
     return "\n".join(lines)
 
 
@@ -72,8 +69,7 @@ def figure_4_10_markdown(data: dict) -> str:
              "|---|---|" + "---|" * (len(bs) + 2)]
     for loss, entry in data["losses"].items():
         for key in ("accuracy", "macro_f1"):
-            lines.append(f"| {loss} | {key} | " + " | ".join(cell(entry["B"][b][key], entry["B"][b][f"{key}_interval"])
-                                                             for b in bs)
-                         + f" | {cell(entry['fixed'][key], entry['fixed'][f'{key}_interval'])} | "
-                         + cell(data["oracle"][f"oracle_{key}"], data["oracle"][f"oracle_{key}_interval"]) + " |")
+            lines.append(f"| {loss} | {key} | " + " | ".join(cell(entry["B"][b]["per_seed"][key]) for b in bs)
+                         + f" | {cell(entry['fixed']['per_seed'][key])} | "
+                         + cell(data["oracle"]["per_seed"][f"oracle_{key}"]) + " |")
     return "\n".join(lines)
