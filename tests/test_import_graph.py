@@ -13,7 +13,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 
 # The order of docs/design.md "Layers", bottom first, one package per layer (a module belongs to the longest prefix that names it):
-# core (classes, problem, storage, metrics, workers), the crf with its named losses (crf.loss_file), online (the
+# core (classes, problem, storage, metrics, palette, workers), the crf with its named losses (crf.loss_file), online (the
 # env, the scenario's frames, run keys), runs (runner, report and its plots' style, the tuning searches, learner specs), reproduce
 # (the thesis's tables and figures, by chapter).
 LAYERS = (

@@ -24,6 +24,7 @@ from cqp_env.crf.model import objective
 from cqp_env.crf.random_problem import random_problem
 from cqp_env.crf.reduction import reduce_problem
 from cqp_env.crf.solve import solve
+from cqp_env.core.palette import METHOD_STYLE
 from cqp_env.core.storage import atomic_open, write_bytes_atomic
 # matplotlib is imported inside the plotting function: it is slow to load and the comparison's numbers need none of it
 
@@ -224,7 +225,8 @@ def plot_curve(results, path) -> Path:
         points = sorted((r.m, r.median_cpu) for r in results if r.method == method and r.cpu_seconds)
         if points:
             xs, ys = zip(*points)
-            axes.loglog(xs, ys, marker="o", label=method)
+            colour, marker = METHOD_STYLE.get(method, (None, "o"))
+            axes.loglog(xs, ys, marker=marker, color=colour, label=method)
     axes.set_xlabel("superpixels m (CRF nodes)")
     axes.set_ylabel("median solve CPU time [s]")
     axes.set_title("Inference time against problem size (cf. thesis Figure 3.12)")

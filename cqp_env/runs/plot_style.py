@@ -9,10 +9,10 @@ import zlib
 import numpy as np
 
 from cqp_env.core.metrics import MIN_INTERVAL_VALUES, interval_label, student_interval
+from cqp_env.core.palette import OKABE_ITO
 # matplotlib.ticker is imported inside `integer_ticks`: it is slow to load and the tables need none of it
 
-# Okabe & Ito's colour-blind-safe palette (black kept for switches); a learner keeps its colour in every plot
-OKABE_ITO = ("#E69F00", "#56B4E9", "#009E73", "#F0E442", "#0072B2", "#D55E00", "#CC79A7", "#999999")
+# a learner keeps its colour in every plot (the palette: cqp_env/core/palette.py)
 # the thesis's three baselines in three colours no colour-blind reader confuses: frozen blue, partial orange
 FIXED_COLOURS = {"frozen": "#0072B2", "partial": "#E69F00", "adagrad": "#009E73", "adagrad-reset": "#D55E00"}
 # Okabe–Ito again, black for `unknown`, so the seven classes' lines (Θ plots) stay apart for colour-blind readers

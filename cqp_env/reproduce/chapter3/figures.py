@@ -12,7 +12,8 @@ import numpy as np
 from cqp_env.core.classes import CLASS_COLOURS, CLASS_NAMES
 from cqp_env.core.storage import write_text_atomic
 from cqp_env.reproduce.plots import finish, pyplot, save_figure
-from cqp_env.runs.plot_style import OKABE_ITO, integer_ticks, seed_curves
+from cqp_env.core.palette import METHOD_STYLE, OKABE_ITO
+from cqp_env.runs.plot_style import integer_ticks, seed_curves
 from cqp_env.crf import objective
 from cqp_env.crf.compare import run_and_report
 from cqp_env.crf.cqp import coefficients, fixed_point_step, initial_mu, relaxed_value
@@ -21,11 +22,6 @@ from cqp_env.reproduce.chapter3.energy import size_accuracy
 # matplotlib is imported inside the figure functions (see reproduce/plots.py): it is slow to load and the tables need none of it
 
 FIGURE_3_9_ITERATIONS = (0, 1, 2, 3, 4, 5, 6, 7, 8)  # the thesis shows iterations up to the 8th, then the last
-# one Okabe–Ito colour per method of Table 3.2 and the MAP (the unaries grey); the MAP also has its own marker, as
-# its curve often lies on HOP's
-METHOD_STYLE = {"unary": (OKABE_ITO[7], "o"), "icm": (OKABE_ITO[1], "o"), "mcmc": (OKABE_ITO[2], "o"),
-                "lbp": (OKABE_ITO[3], "o"), "qp": (OKABE_ITO[4], "o"), "hop": (OKABE_ITO[0], "o"),
-                "cqp": (OKABE_ITO[5], "o"), "map": (OKABE_ITO[6], "x")}
 
 
 @dataclass
