@@ -235,9 +235,12 @@ class SyntheticSource:
 
     @property
     def identity(self) -> str:
-        """The canonical spec plus a fingerprint of the profile's knobs, so that editing a profile changes it."""
+        """The canonical spec plus a fingerprint of the profile's knobs and the world's code version, so that editing
+        a profile or the world changes it."""
+        from cqp_env.sources.synthetic import WORLD_VERSION
+
         knobs = hashlib.sha256(repr(self.drive.profile).encode()).hexdigest()[:12]
-        return f"{self.spec}#profile={knobs}"
+        return f"{self.spec}#profile={knobs}#world={WORLD_VERSION}"
 
     @property
     def calibration(self):

@@ -5,6 +5,6 @@
 True
 """
 from .profile import Profile, ProfileError, available_profiles, load_profile
-from .world import SyntheticDrive
+from .world import WORLD_VERSION, SyntheticDrive
 
-__all__ = ["Profile", "ProfileError", "SyntheticDrive", "available_profiles", "load_profile"]
+__all__ = ["Profile", "ProfileError", "SyntheticDrive", "WORLD_VERSION", "available_profiles", "load_profile"]

@@ -28,6 +28,9 @@ from .rng import generator
 from .textures import surface
 
 CHUNKS_BEHIND, CHUNKS_AHEAD = 4, 10
+# bump when the world's code renders other frames from the same profile and seed (a source's identity carries it,
+# so caches of frames from an older world are not reused; 2: KITTI's light and tone curve, docs/results 2026-12-24)
+WORLD_VERSION = 2
 SHADOW_BIAS = 0.03      # metres: shadow rays start this far off the surface
 AMBIENT_REACH = 4.0     # metres: cover closer than this above a surface blocks most sky light
 AMBIENT_UNDER = 0.3
