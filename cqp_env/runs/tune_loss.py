@@ -76,6 +76,7 @@ class LossSearch:
     """The loss tuning: α, λ, reg, reg_share and adagrad-reset's lr, delta, v, from Table 4.1 and the thesis's η."""
 
     start = "thesis"  # what the first trial is, and the name of its held-out score
+    label = "tune-loss"  # the progress bar's name
     attributes: dict = {}  # what, beyond scenarios and worlds, tells this search's journal from another's
 
     def first(self) -> dict:
@@ -124,6 +125,7 @@ class LearnerSearch:
                              f"{', '.join(self.defaults) or 'none'})")
         self.learner, self.loss = learner, resolve_loss(loss)
         self.attributes = {"learner": learner, "loss": self.loss.name, "loss_digest": self.loss.digest}
+        self.label = f"tune {learner} ({self.loss.name} loss)"
 
     def first(self) -> dict:
         return {k: self.defaults[k] for k in (self.rate, "delta", "v") if k in self.defaults}
@@ -260,7 +262,7 @@ def _search(study, pool, search, scenarios, choose, trials, workers, cache_dir, 
     deadline = time.monotonic() + timeout if timeout is not None else float("inf")
     done = len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
     pending = {}
-    with tqdm(total=trials, initial=min(done, trials), desc="tune-loss", unit="trial", disable=not progress) as bar:
+    with tqdm(total=trials, initial=min(done, trials), desc=search.label, unit="trial", disable=not progress) as bar:
         while done + len(pending) < trials or pending:
             while len(pending) < workers and done + len(pending) < trials and time.monotonic() < deadline:
                 trial = study.ask()
