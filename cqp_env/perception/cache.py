@@ -25,7 +25,7 @@ from cqp_env.perception.pipeline import (
 )
 from cqp_env.core.problem import FrameProblem, ProblemError
 from cqp_env.sources.spec import SourceSpec, open_source
-from cqp_env.core.storage import write_text_atomic
+from cqp_env.core.storage import TEMP_SUFFIX, write_text_atomic
 from cqp_env.core.workers import ignore_interrupts
 # torch is imported inside the worker set-up: it takes seconds to load and `cqp-env --help` must not pay for it
 
@@ -110,6 +110,17 @@ def source_model_set(source) -> str:
     return getattr(source, "provenance", "simulated")
 
 
+def remove_stale_temporaries(directory: Path) -> None:
+    """Remove the temporary files an interrupted write left in `directory` (older than STALE_SECONDS); a temporary
+    file that another process renames or removes meanwhile (its write finishing) is not an error."""
+    for stale in directory.glob("*" + TEMP_SUFFIX):
+        try:
+            if time.time() - stale.stat().st_mtime > STALE_SECONDS:
+                stale.unlink(missing_ok=True)
+        except FileNotFoundError:
+            continue
+
+
 def source_name(source) -> str:
     """A short human name of an opened source for progress bars: its `name`, its drive, or its folder."""
     for attribute in ("name", "drive", "path"):
@@ -139,9 +150,7 @@ def prepare_source(spec, out_dir, frames: int | None = None, settings: Perceptio
     models = PerceptionModels.load(plda_path, fcn_path, model_set=model_set)  # fails early on missing models
     directory = Path(out_dir) / cache_key(source.identity, settings, models.digest)
     directory.mkdir(parents=True, exist_ok=True)
-    for stale in directory.glob("*.tmp"):  # left by an interrupted write (not one still being written)
-        if time.time() - stale.stat().st_mtime > STALE_SECONDS:
-            stale.unlink(missing_ok=True)
+    remove_stale_temporaries(directory)
     paths = [frame_path(directory, i) for i in range(total)]
     missing = [i for i, path in enumerate(paths) if cached_problem(path, i, settings.hash) is None]
     bar = tqdm(total=total, initial=total - len(missing), desc=f"prepare {spec if isinstance(spec, str) else source_name(source)}", unit="frame",
