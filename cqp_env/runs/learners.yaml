@@ -3,193 +3,193 @@ losses:
     digest: f2e2c128d2e5eb6c
     learners:
       adadelta:
-        spec: adadelta:lr=2.01181
-        best_value: 0.8813181025228126
-        defaults_value: 0.8797632104729528
+        spec: adadelta:lr=0.594919
+        best_value: 0.853599324566112
+        defaults_value: 0.8533062116061312
         held_out:
-          tuned: 0.8896702003936302
-          defaults: 0.8885498076578995
-          frozen: 0.8832358874575059
+          tuned: 0.8539627914951988
+          defaults: 0.8556422511480885
+          frozen: 0.8512753548637204
         trials: 12
       adagrad:
-        spec: adagrad:lr=0.0242002
-        best_value: 0.8793881955627124
-        defaults_value: 0.8762469881314486
+        spec: adagrad:lr=0.0515714
+        best_value: 0.852857308999821
+        defaults_value: 0.8502412327786725
         held_out:
-          tuned: 0.8853942342100555
-          defaults: 0.8883830515297908
-          frozen: 0.8832358874575059
+          tuned: 0.8541334093755591
+          defaults: 0.8534588775571061
+          frozen: 0.8512753548637204
         trials: 12
       adagrad-reset:
-        spec: adagrad-reset:lr=0.00275735,delta=0.00533492,v=6
-        best_value: 0.8815397581559014
-        defaults_value: 0.8762469881314486
+        spec: adagrad-reset:lr=0.058779,delta=0.0314889,v=4
+        best_value: 0.8548158659867596
+        defaults_value: 0.8502412327786725
         held_out:
-          tuned: 0.8867262778075983
-          defaults: 0.8883830515297908
-          frozen: 0.8832358874575059
+          tuned: 0.858955492932546
+          defaults: 0.8534588775571061
+          frozen: 0.8512753548637204
         trials: 12
       adam:
-        spec: adam:lr=0.00269778
-        best_value: 0.8814475159539571
-        defaults_value: 0.8791245676030298
+        spec: adam:lr=0.001
+        best_value: 0.8533048920498598
+        defaults_value: 0.8533048920498598
         held_out:
-          tuned: 0.8867388918709369
-          defaults: 0.8850107726486551
-          frozen: 0.8832358874575059
+          tuned: 0.8535517459891453
+          defaults: 0.8535517459891453
+          frozen: 0.8512753548637204
         trials: 12
       cocob:
-        spec: cocob:alpha=59.4919
-        best_value: 0.8817564263135922
-        defaults_value: 0.8792314516610007
+        spec: cocob:alpha=269.778
+        best_value: 0.8531212649847917
+        defaults_value: 0.8516847378779747
         held_out:
-          tuned: 0.8865870907139024
-          defaults: 0.8870186378004413
-          frozen: 0.8832358874575059
+          tuned: 0.8539780223057195
+          defaults: 0.8555247211785054
+          frozen: 0.8512753548637204
         trials: 12
       drift-reset:
-        spec: drift-reset:lr=0.00191261
-        best_value: 0.8792112706506828
-        defaults_value: 0.877391386354148
+        spec: drift-reset:lr=0.016744
+        best_value: 0.853888299934395
+        defaults_value: 0.8518655618178566
         held_out:
-          tuned: 0.8845879853283234
-          defaults: 0.8901315083199139
-          frozen: 0.8832358874575059
+          tuned: 0.8537196725711218
+          defaults: 0.8540996302260392
+          frozen: 0.8512753548637204
         trials: 12
       partial:
         spec: partial:lr=0.00191261
-        best_value: 0.8769257320928013
-        defaults_value: 0.8692797384743842
+        best_value: 0.8520510824834496
+        defaults_value: 0.846205112721417
         held_out:
-          tuned: 0.8840146865867476
-          defaults: 0.8837236834257768
-          frozen: 0.8832358874575059
+          tuned: 0.8513556465080216
+          defaults: 0.8520059715512613
+          frozen: 0.8512753548637204
         trials: 12
       rmsprop:
         spec: rmsprop:lr=0.000516921
-        best_value: 0.8802003488996243
-        defaults_value: 0.8740561892407706
+        best_value: 0.8533492351046699
+        defaults_value: 0.8475969240174153
         held_out:
-          tuned: 0.8852901160016698
-          defaults: 0.8865592980258842
-          frozen: 0.8832358874575059
+          tuned: 0.8536037827279775
+          defaults: 0.8517535560923242
+          frozen: 0.8512753548637204
         trials: 12
       sgd:
         spec: sgd:lr=0.000516921
-        best_value: 0.8571506083378063
-        defaults_value: 0.5737842339118507
+        best_value: 0.7778362482853223
+        defaults_value: null
         held_out:
-          tuned: 0.7972584764716407
-          defaults: 0.6355262047474205
-          frozen: 0.8832358874575059
+          tuned: 0.7743104610246317
+          defaults: 0.5798261316872427
+          frozen: 0.8512753548637204
         trials: 12
       vsgd:
-        spec: vsgd:lr_max=23.43
-        best_value: 0.6428183932724996
-        defaults_value: 0.6136516967853523
+        spec: vsgd:lr_max=0.0516921
+        best_value: 0.6733810311922228
+        defaults_value: 0.6418602835927714
         held_out:
-          tuned: 0.6982752654022782
-          defaults: 0.6640242142303333
-          frozen: 0.8832358874575059
+          tuned: 0.6065173629748912
+          defaults: 0.6239102403530745
+          frozen: 0.8512753548637204
         trials: 12
   tuned:
     digest: 2fdfc20a8032b6f6
     learners:
       adadelta:
-        spec: adadelta:lr=4.32237
-        best_value: 0.8913773259974952
-        defaults_value: 0.8854440865986759
+        spec: adadelta:lr=0.594919
+        best_value: 0.8551324178445756
+        defaults_value: 0.8538167456909406
         held_out:
-          tuned: 0.8878403187809387
-          defaults: 0.8892678922884237
-          frozen: 0.8832358874575059
+          tuned: 0.8560255114212442
+          defaults: 0.858302402039721
+          frozen: 0.8512753548637204
         trials: 12
       adagrad:
-        spec: adagrad:lr=0.037
-        best_value: 0.8918967689509155
-        defaults_value: 0.8918967689509155
+        spec: adagrad:lr=0.016744
+        best_value: 0.855816343114451
+        defaults_value: 0.8552368342577682
         held_out:
-          tuned: 0.8881643704896524
-          defaults: 0.8881643704896524
-          frozen: 0.8832358874575059
+          tuned: 0.8574180756843801
+          defaults: 0.8583889932605714
+          frozen: 0.8512753548637204
         trials: 12
       adagrad-reset:
-        spec: adagrad-reset:lr=0.037,delta=0.002,v=10
-        best_value: 0.8918967689509155
-        defaults_value: 0.8918967689509155
+        spec: adagrad-reset:lr=0.016744,delta=0.0137038,v=17
+        best_value: 0.8563769756068468
+        defaults_value: 0.8552368342577682
         held_out:
-          tuned: 0.8881643704896524
-          defaults: 0.8881643704896524
-          frozen: 0.8832358874575059
+          tuned: 0.8586303825967675
+          defaults: 0.8583889932605714
+          frozen: 0.8512753548637204
         trials: 12
       adam:
-        spec: adam:lr=0.00432237
-        best_value: 0.8858520829605774
-        defaults_value: 0.8820335704061549
+        spec: adam:lr=0.00135705
+        best_value: 0.8550537066857518
+        defaults_value: 0.8549276107830858
         held_out:
-          tuned: 0.8885126960696605
-          defaults: 0.8864607562473907
-          frozen: 0.8832358874575059
+          tuned: 0.8551842309298027
+          defaults: 0.8536289139380927
+          frozen: 0.8512753548637204
         trials: 12
       cocob:
-        spec: cocob:alpha=45.2541
-        best_value: 0.8909472326593905
-        defaults_value: 0.8838705194727738
+        spec: cocob:alpha=59.4919
+        best_value: 0.8569213932128587
+        defaults_value: 0.8549368178565038
         held_out:
-          tuned: 0.8907532355221566
-          defaults: 0.8851346245601479
-          frozen: 0.8832358874575059
+          tuned: 0.8561891960398401
+          defaults: 0.8563534472475697
+          frozen: 0.8512753548637204
         trials: 12
       drift-reset:
         spec: drift-reset:lr=0.016744
-        best_value: 0.8846333944653187
-        defaults_value: 0.884382432754816
+        best_value: 0.8564389202003936
+        defaults_value: 0.8543961352657006
         held_out:
-          tuned: 0.8895013568318723
-          defaults: 0.8886784681219062
-          frozen: 0.8832358874575059
+          tuned: 0.8580146344009066
+          defaults: 0.8542934931711099
+          frozen: 0.8512753548637204
         trials: 12
       partial:
-        spec: partial:lr=0.0502108
-        best_value: 0.8900682143496154
-        defaults_value: 0.8872223340490248
+        spec: partial:lr=0.0515714
+        best_value: 0.8545232077891095
+        defaults_value: 0.8536834854177849
         held_out:
-          tuned: 0.8877310192640304
-          defaults: 0.8830101911492814
-          frozen: 0.8832358874575059
+          tuned: 0.8556991560803959
+          defaults: 0.8567439389872965
+          frozen: 0.8512753548637204
         trials: 12
       rmsprop:
-        spec: rmsprop:lr=0.00452541
-        best_value: 0.8923510765193535
-        defaults_value: 0.8826984180234986
+        spec: rmsprop:lr=0.000516921
+        best_value: 0.8550150220671557
+        defaults_value: 0.8508279731019264
         held_out:
-          tuned: 0.8874876841414684
-          defaults: 0.8828727485537067
-          frozen: 0.8832358874575059
+          tuned: 0.8544309283115644
+          defaults: 0.8491536351165981
+          frozen: 0.8512753548637204
         trials: 12
       sgd:
         spec: sgd:lr=0.000516921
-        best_value: 0.8286909554482018
-        defaults_value: 0.7190133968509572
+        best_value: 0.8086078159479931
+        defaults_value: 0.7363454702689807
         held_out:
-          tuned: 0.8819330306554541
-          defaults: 0.7719984195145226
-          frozen: 0.8832358874575059
+          tuned: 0.7916999314128943
+          defaults: 0.618176604341862
+          frozen: 0.8512753548637204
         trials: 12
       vsgd:
         spec: vsgd:lr_max=0.65406
-        best_value: 0.6512533473489593
-        defaults_value: 0.639497167054333
+        best_value: 0.7674893093576668
+        defaults_value: 0.741548816126916
         held_out:
-          tuned: 0.7619422750044731
-          defaults: 0.78262837716944
-          frozen: 0.8832358874575059
+          tuned: 0.6343634594739667
+          defaults: 0.6220321390230811
+          frozen: 0.8512753548637204
         trials: 12
 provenance:
   method: 'cqp-env tune-learners: one Optuna TPE search per learner and loss over the learner''s rate (adagrad-reset:
     lr, delta, v) in [default/30, default·30], log; the same budget for all'
   command: cqp-env tune-learners --scenario scenarios/training/drives_switch.yaml --scenario scenarios/training/drives_drift.yaml
-    --loss thesis --loss tuned --trials 12 --workers 2 --choose 10-13 --score 20-23 --out results/tune-learners
+    --loss thesis --loss tuned --trials 12 --out /work/scratch/tune/tune-learners
   trials: 12
   scenarios:
   - scenarios/training/drives_switch.yaml
@@ -204,4 +204,4 @@ provenance:
   - 21
   - 22
   - 23
-  written: '2026-12-15T10:27:51Z'
+  written: '2026-12-24T18:32:06Z'
