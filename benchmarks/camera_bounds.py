@@ -16,7 +16,7 @@ With `--light`, the light as the camera recorded it, from the label images as we
 - spread in ground / vegetation / building: the standard deviation of grey (0–255) inside each class, per image:
   the sun-to-shadow contrast a superpixel classifier meets inside one class;
 - grey of ground / vegetation / building / sky: each class's mean grey, the contrast between classes.
-Every figure is a mean ± Student-t 95 % interval over images, with min and max.
+Every figure is the mean ± 95 % CI (t) over images, with n, min and max.
 
     .venv/bin/python benchmarks/camera_bounds.py --real ../shared/data/kitti_unizg/train/image \\
         --synthetic drive-0093 drive-0059 drive-0071 drive-0038 --seeds 2000 --frames 0 10
@@ -30,11 +30,11 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from scipy import stats
 from skimage.measure import blur_effect
 from tqdm import tqdm
 
 from cqp_env.core.classes import BUILDING, GROUND, SKY, VEGETATION
+from cqp_env.core.metrics import student_interval
 from cqp_env.sources.kitti import LabelledImages
 from cqp_env.sources.synthetic import SyntheticDrive
 
@@ -78,11 +78,11 @@ def light_measures(image_rgb, labels) -> dict:
 
 
 def summary(values) -> str:
+    """Mean ± 95 % CI (t) over the finite values, with n, min and max."""
     values = np.asarray(values, float)
     values = values[np.isfinite(values)]
-    n = len(values)
-    half = stats.t.ppf(0.975, n - 1) * values.std(ddof=1) / np.sqrt(n) if n > 1 else float("nan")
-    return f"{values.mean():.3f} ± {half:.3f} (n={n}, {values.min():.3f}–{values.max():.3f})"
+    mean, half = student_interval(values)
+    return f"{mean:.3f} ± {half:.3f} (n={len(values)}, {values.min():.3f}–{values.max():.3f})"
 
 
 def measures(image, labels, light: bool) -> dict:

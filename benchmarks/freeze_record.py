@@ -32,7 +32,7 @@ def git(*args) -> str:
 
 def freeze_record() -> dict:
     """Everything the evaluation depends on, by digest (profiles as `synthetic:` identities fingerprint them)."""
-    profiles = {name: hashlib.sha256(repr(load_profile(name)).encode()).hexdigest()[:12] for name in available_profiles()}
+    profiles = {name: load_profile(name).digest() for name in available_profiles()}
     models = {}
     for name in model_sets():
         paths = model_paths(model_set=name)

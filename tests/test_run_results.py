@@ -68,6 +68,26 @@ def test_profile_file_edits_change_the_key_of_a_simulated_segment(tmp_path):
     assert "perception" in after["fields"]  # models and settings are in the key of frame segments
 
 
+def test_a_new_world_version_changes_the_key_and_the_identity_of_a_simulated_segment(tmp_path, monkeypatch):
+    """Frames rendered by another version of the world's code are other frames, though the profile is the same."""
+    from cqp_env.online.env import SegmentationStream
+    from cqp_env.online.run_key import run_key
+    from cqp_env.sources import synthetic
+    from cqp_env.sources.spec import open_source
+
+    import learners
+
+    scenario = tmp_path / "world_scenario.yaml"
+    scenario.write_text("name: w\nsegments:\n  - {name: a, source: 'synthetic:urban-traffic', frames: 2, seed: 5}\n"
+                        "learners: [frozen]\n")
+    spec = "synthetic:urban-traffic?frames=2&seed=5"
+    before = run_key(SegmentationStream(scenario), learners.make("frozen"), 0)["digest"], open_source(spec).identity
+    monkeypatch.setattr(synthetic, "WORLD_VERSION", synthetic.WORLD_VERSION + 1)
+    after = run_key(SegmentationStream(scenario), learners.make("frozen"), 0)["digest"], open_source(spec).identity
+    assert before[0] != after[0] and before[1] != after[1]
+    assert after[1].endswith(f"#world={synthetic.WORLD_VERSION}")
+
+
 @pytest.mark.parametrize("damage", [b'{"accuracy": 0.5, "frames"', b"", b"[1, 2]"])
 def test_a_corrupt_result_is_named_set_aside_and_redone(tmp_path, capsys, damage, tiny_scenario_file):
     out = tmp_path / "out"

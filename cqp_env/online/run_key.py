@@ -20,6 +20,8 @@ from cqp_env.perception.pipeline import PIPELINE_VERSION, PerceptionSettings, mo
 from cqp_env.online.scenario_frames import source_keys
 from cqp_env.sources.spec import open_source
 from cqp_env.scenarios.model import KEY_NEUTRAL_DEFAULTS
+# the simulated world's version is imported inside _source_content: its package loads open3d, which a run key of
+# KITTI or prepared frames never needs
 
 
 def run_key(env, learner, seed: int) -> dict:
@@ -67,9 +69,11 @@ def source_model_sets(keys) -> list[str]:
 
 def _source_content(spec) -> str:
     """What a source's frames depend on beyond its spec: a simulated profile's knobs (it may be a user file
-    that was edited), a prepared folder's manifest; a KITTI folder is its files."""
+    that was edited) and the world's code version, a prepared folder's manifest; a KITTI folder is its files."""
     if spec.kind == "synthetic":
-        return hashlib.sha256(repr(spec.profile()).encode()).hexdigest()[:16]
+        from cqp_env.sources.synthetic import WORLD_VERSION
+
+        return f"{spec.profile().digest(16)}#world={WORLD_VERSION}"
     if spec.kind == "prepared":
         manifest = load_prepared(spec.folder()).manifest
         return hashlib.sha256(json.dumps(manifest, sort_keys=True).encode()).hexdigest()[:16]

@@ -153,7 +153,8 @@ def prepare_source(spec, out_dir, frames: int | None = None, settings: Perceptio
     remove_stale_temporaries(directory)
     paths = [frame_path(directory, i) for i in range(total)]
     missing = [i for i, path in enumerate(paths) if cached_problem(path, i, settings.hash) is None]
-    bar = tqdm(total=total, initial=total - len(missing), desc=f"prepare {spec if isinstance(spec, str) else source_name(source)}", unit="frame",
+    name = spec if isinstance(spec, str) else source_name(source)
+    bar = tqdm(total=total, initial=total - len(missing), desc=f"prepare {name}", unit="frame",
                disable=not progress or not missing)  # no bar for frames already cached
     initargs = (spec, settings.to_dict(), plda_path, fcn_path, model_set, 1 if workers > 1 else 0)
     if workers == 1 or len(missing) <= 1:

@@ -18,7 +18,6 @@ Every source has len(), frame(i), iteration over Frames and a stable `identity` 
 """
 from __future__ import annotations
 
-import hashlib
 import math
 import os
 import re
@@ -239,8 +238,7 @@ class SyntheticSource:
         a profile or the world changes it."""
         from cqp_env.sources.synthetic import WORLD_VERSION
 
-        knobs = hashlib.sha256(repr(self.drive.profile).encode()).hexdigest()[:12]
-        return f"{self.spec}#profile={knobs}#world={WORLD_VERSION}"
+        return f"{self.spec}#profile={self.drive.profile.digest()}#world={WORLD_VERSION}"
 
     @property
     def calibration(self):

@@ -6,6 +6,7 @@ from another one with ``extends: <name or path>`` and override only some knobs.
 """
 from __future__ import annotations
 
+import hashlib
 from dataclasses import MISSING, dataclass, field, fields
 from pathlib import Path
 
@@ -187,6 +188,10 @@ class Profile:
     lighting: Lighting = field(default_factory=Lighting)
     camera: Camera = field(default_factory=Camera)
     lidar: Lidar = field(default_factory=Lidar)
+
+    def digest(self, digits: int = 12) -> str:
+        """A fingerprint of every knob's value, so that an edited profile (a user's file) is told apart."""
+        return hashlib.sha256(repr(self).encode()).hexdigest()[:digits]
 
 
 def available_profiles() -> list[str]:

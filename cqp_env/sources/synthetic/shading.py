@@ -181,8 +181,8 @@ def _noise_field(h, w):
     return np.random.default_rng(375).standard_normal((2 * h, 2 * w, 3), dtype=np.float32)
 
 
-TONE_STEPS, TONE_MAX = 4096, 4.0
-TONE_GAMMA = 1.3      # display gamma of the tone curve, and the exposure-scaled radiance at which it clips (white)
+TONE_STEPS, TONE_MAX = 4096, 4.0  # the lookup table's steps over exposure-scaled radiance 0 … TONE_MAX
+TONE_GAMMA = 1.3      # display gamma of the tone curve, which clips at exposure-scaled radiance 1 (white)
 EXPOSURE_SCALE = 0.72  # exposure 1 maps a sunlit mid-grey wall to about KITTI's typical brightness
 
 
