@@ -38,7 +38,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {installed_version()}")
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, module in COMMANDS.items():
-        sub = subparsers.add_parser(name, help=module.HELP, description=module.HELP, allow_abbrev=False)
+        # argparse %-formats a sub-command's help (not its description): a literal "95 %" must be escaped
+        sub = subparsers.add_parser(name, help=module.HELP.replace("%", "%%"), description=module.HELP,
+                                    allow_abbrev=False)
         module.configure(sub)
         sub.set_defaults(_run=module.run)
     return parser

@@ -50,6 +50,8 @@ def test_version_and_help_on_every_option(capsys):
         parse(["--version"])
     assert capsys.readouterr().out.startswith("cqp-env ")
     parser = build_parser()
+    assert "report" in parser.format_help()                    # the top-level page formats every command's help
     for name, sub in parser._subparsers._group_actions[0].choices.items():
+        assert sub.format_help().startswith(f"usage: cqp-env {name}")
         for action in sub._actions:
             assert action.help, f"cqp-env {name} {action.option_strings or action.dest} has no help"
