@@ -135,3 +135,29 @@ def test_worlds_from_a_range_are_those_a_run_of_the_same_seed_streams(scenario, 
     assert main(["run", str(scenario), "--out", str(out), "--learner", "frozen", "--seed", "1", "--worlds", "training"]) == 0
     frozen = read_csv(out / "tiny.training" / "frozen__seed1.csv")["accuracy"]
     np.testing.assert_allclose(frozen, sum((s["frame_accuracy"]["frozen"] for s in result["segments"]), []), rtol=1e-12)
+
+
+def test_the_flagship_table_is_the_runs_and_oracle_files_over_the_recovery_window(tmp_path, tiny_scenario_file):
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("flagship", Path(__file__).parents[1] / "benchmarks" / "flagship.py")
+    flagship = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(flagship)
+    scenario = tiny_scenario_file(learners=["frozen", "adagrad"], seeds=[0, 1, 2], recovery_frames=2)
+    out = tmp_path / "out"
+    for seed in (0, 1, 2):
+        for learner in ("frozen", "adagrad"):
+            run_one(scenario, learner, seed, out, progress=False)
+    assert oracle_command(scenario, out) == 0
+    summary = flagship.loss_summary(out)
+    assert summary["seeds"] == [0, 1, 2]
+    for k, seed in enumerate(summary["seeds"]):
+        oracle = json.loads((out / "tiny" / f"oracle__seed{seed}.json").read_text())
+        after = oracle["segments"][1]["frame_accuracy"]            # the switch is at frame 3, the window 2 frames
+        assert summary["oracle"][k] == pytest.approx(np.mean(after["oracle"][:2]))
+        frozen = read_csv(out / "tiny" / f"frozen__seed{seed}.csv")
+        assert summary["frozen"][k] == pytest.approx(np.mean(frozen["accuracy"][3:5]))  # the oracle's frozen is the run's
+        adagrad = json.loads((out / "tiny" / f"adagrad__seed{seed}.json").read_text())["recovery"]
+        assert summary["learners"]["adagrad"]["gain"][k] == pytest.approx(adagrad - summary["frozen"][k])
+    assert "| adagrad | " in flagship.markdown({"thesis": summary})

@@ -115,6 +115,17 @@ def test_a_learner_keeps_its_colour_whatever_else_is_plotted():
     assert learner_colours(["adagrad:lr=0.1 [B=3]"]) == {"adagrad:lr=0.1 [B=3]": crowded["adagrad:lr=0.1 [B=3]"]}
 
 
+def test_every_shipped_learner_has_its_own_colour_under_its_tuned_label_and_overrides():
+    import learners
+    from cqp_env.runs.report import learner_colours
+
+    names = sorted(learners.available())
+    plain = learner_colours(names)
+    labelled = learner_colours([f"{name} (tuned) [loss=tuned]" for name in names])
+    assert len(set(plain.values())) == len(names)
+    assert [plain[name] for name in names] == [labelled[f"{name} (tuned) [loss=tuned]"] for name in names]
+
+
 def test_cli_run_and_report(tmp_path, tiny_scenario_file):
     scenario = tiny_scenario_file(**RUNS, frames=(3, 3))
     out = tmp_path / "cli"

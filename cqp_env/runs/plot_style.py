@@ -9,23 +9,35 @@ import zlib
 import numpy as np
 
 from cqp_env.core.metrics import MIN_INTERVAL_VALUES, interval_label, student_interval
-from cqp_env.core.palette import OKABE_ITO
 # matplotlib.ticker is imported inside `integer_ticks`: it is slow to load and the tables need none of it
 
 # a learner keeps its colour in every plot (the palette: cqp_env/core/palette.py)
 # the thesis's three baselines in three colours no colour-blind reader confuses: frozen blue, partial orange
 FIXED_COLOURS = {"frozen": "#0072B2", "partial": "#E69F00", "adagrad": "#009E73", "adagrad-reset": "#D55E00"}
+# every other shipped learner its own colour too (the rest of Okabe–Ito, then Tol's muted), so the leaderboard's
+# eleven stay apart; a spec with its own hyperparameters takes one of these from a hash of its text
+OTHER_COLOURS = {"sgd": "#999999", "adadelta": "#CC79A7", "rmsprop": "#56B4E9", "adam": "#999933",
+                 "vsgd": "#882255", "cocob": "#332288", "drift-reset": "#44AA99"}
+LEARNER_COLOURS = {**FIXED_COLOURS, **OTHER_COLOURS}
 # Okabe–Ito again, black for `unknown`, so the seven classes' lines (Θ plots) stay apart for colour-blind readers
 CLASS_LINE_COLOURS = ("#CC79A7", "#E69F00", "#009E73", "#D55E00", "#56B4E9", "#0072B2", "#000000")
 SEED_STYLES = ("-", ":")  # below three seeds, each seed's curve itself, told apart by its line
 
 
 def learner_colours(labels) -> dict:
-    """One colour per learner label, the same in every plot of every report: frozen, partial, adagrad and
-    adagrad-reset have their own, any other label (hyperparameters, env overrides) takes one of the other
-    Okabe–Ito colours from a hash of its text."""
-    others = [c for c in OKABE_ITO if c not in FIXED_COLOURS.values()]
-    return {label: FIXED_COLOURS.get(label) or others[zlib.crc32(label.encode()) % len(others)] for label in labels}
+    """One colour per learner label, the same in every plot of every report: a shipped learner by its name or its
+    tuned spec ('adam', 'adam (tuned)', either with env overrides '[loss=tuned]') has its own; any other label
+    (hyperparameters of its own) takes one of the less common learners' colours from a hash of its text."""
+    others = list(OTHER_COLOURS.values())
+    return {label: LEARNER_COLOURS.get(_learner_name(label)) or others[zlib.crc32(label.encode()) % len(others)]
+            for label in labels}
+
+
+def _learner_name(label: str) -> str:
+    """The learner a label names when it carries no hyperparameters of its own: 'adam (tuned) [loss=tuned]' ->
+    'adam'; 'adam:lr=0.1' and 'adam (custom)' -> themselves."""
+    name = label.split(" [")[0]
+    return name[:-len(" (tuned)")] if name.endswith(" (tuned)") else name
 
 
 def seed_curves(ax, x, curves, label, colour, marker=None):

@@ -280,13 +280,13 @@ def plot_recovery(learners: dict, switches, recovery_frames, path, colours=None)
 
 def _save_plot(fig, legend_axes, path, legend_size=8):
     """The legend right of `legend_axes`, then the figure as a PNG written atomically (a report never leaves a
-    half-written plot), and closed."""
+    half-written plot), and closed; cropped to what is drawn, so a long title or legend is never cut."""
     import matplotlib.pyplot as plt
 
     legend_axes.legend(fontsize=legend_size, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     with atomic_open(path) as handle:
-        fig.savefig(handle, format="png", dpi=110)
+        fig.savefig(handle, format="png", dpi=110, bbox_inches="tight")
     plt.close(fig)
 
 

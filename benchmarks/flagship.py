@@ -1,0 +1,103 @@
+"""The flagship switch's three questions from finished runs and oracle files: is there headroom after the switch,
+does the loss point towards it, do the learners take it?
+
+Reads results folders written by `cqp-env run` and `cqp-env oracle` (one per loss, each holding every learner and
+the oracle files of the same scenario and seeds) and prints, over the recovery window after the switch (the
+frames the report's `recovery` averages): the frozen Θ, the hindsight oracle and the loss oracle, and for each
+learner its recovery, its paired gain over the frozen Θ and the share of the oracle's headroom that gain is.
+
+    .venv/bin/python benchmarks/flagship.py out/flagship/thesis out/flagship/tuned --json flagship.json
+
+Every cell is the mean ± 95 % CI (t) over seeds (the values below three); differences are paired by seed.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from cqp_env.core.metrics import format_interval, interval_label
+from cqp_env.core.storage import write_text_atomic
+from cqp_env.runs.report import collect, collect_oracles
+
+
+def window(summary) -> slice:
+    """The recovery frames after the (first) switch of a run."""
+    switch = summary["switch_frames"][0]
+    return slice(switch, switch + summary["recovery_frames"])
+
+
+def oracle_window(oracle, frames: slice) -> dict:
+    """Mean frozen, oracle and loss-oracle accuracy of one oracle file over the given stream frames."""
+    per_frame = {name: np.concatenate([np.asarray(s["frame_accuracy"][name], dtype=np.float64)
+                                       for s in oracle["segments"]]) for name in ("frozen", "oracle", "loss_oracle")}
+    return {name: float(np.nanmean(values[frames])) for name, values in per_frame.items()}
+
+
+def loss_summary(results_dir) -> dict:
+    """{"seeds", "frozen", "oracle", "loss_oracle", "learners": {label: {"recovery", "gain"}}} of one folder,
+    per seed (the seeds every learner and the oracle share)."""
+    (scenario, learners), = collect(results_dir).items()
+    oracles = {seed: oracle for (seed, _), oracle in collect_oracles(results_dir)[scenario].items()}
+    seeds = sorted(set(oracles).intersection(*({run[0]["seed"] for run in runs} for runs in learners.values())))
+    if not seeds:
+        raise ValueError(f"{results_dir}: no seed has both runs and an oracle file")
+    frames = window(next(iter(learners.values()))[0][0])
+    base = [oracle_window(oracles[seed], frames) for seed in seeds]
+    out = {name: [b[name] for b in base] for name in ("frozen", "oracle", "loss_oracle")}
+    out["seeds"] = seeds
+    frozen_label = next(label for label in learners if label.startswith("frozen"))
+    frozen = np.array([run[0]["recovery"] for run in learners[frozen_label] if run[0]["seed"] in seeds])
+    headroom = np.array(out["oracle"]) - np.array(out["frozen"])
+    out["learners"] = {}
+    for label, runs in learners.items():
+        recovery = np.array([run[0]["recovery"] for run in runs if run[0]["seed"] in seeds])
+        out["learners"][label] = {"recovery": recovery.tolist(), "gain": (recovery - frozen).tolist(),
+                                  "share": float(np.mean(recovery - frozen) / np.mean(headroom))}
+    return out
+
+
+def markdown(summaries: dict) -> str:
+    """The headroom table (one row per loss) and the learners' table (one column pair per loss)."""
+    n = len(next(iter(summaries.values()))["seeds"])
+    lines = [f"Over the recovery window after the switch; {interval_label(n)} seeds, differences paired by seed.", "",
+             "| loss | frozen Θ | oracle | headroom | loss oracle | loss oracle − frozen |", "|" + "---|" * 6]
+    for loss, s in summaries.items():
+        frozen, oracle, local = (np.array(s[k]) for k in ("frozen", "oracle", "loss_oracle"))
+        lines.append(f"| {loss} | {format_interval(frozen)} | {format_interval(oracle)} | "
+                     f"{format_interval(oracle - frozen, signed=True)} | {format_interval(local)} | "
+                     f"{format_interval(local - frozen, signed=True)} |")
+    names = {label.split(" ")[0]: None for s in summaries.values() for label in s["learners"]}
+    lines += ["", "| learner | " + " | ".join(f"recovery ({loss}) | − frozen ({loss}) | share ({loss})"
+                                               for loss in summaries) + " |", "|" + "---|" * (1 + 3 * len(summaries))]
+    for name in names:
+        cells = []
+        for s in summaries.values():
+            label = next((label for label in s["learners"] if label.split(" ")[0] == name), None)
+            row = s["learners"].get(label)
+            cells += ["—"] * 3 if row is None else [format_interval(row["recovery"]),
+                                                    format_interval(row["gain"], signed=True),
+                                                    f"{100 * row['share']:.0f} %"]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("results", nargs="+", help="results folders, one per loss (each named after its loss)")
+    parser.add_argument("--json", help="write the per-seed numbers here")
+    args = parser.parse_args(argv)
+    summaries = {}
+    for folder in args.results:
+        summary = loss_summary(folder)
+        loss = {json.dumps(run[0].get("env_overrides") or {}) for runs in collect(folder).popitem()[1].values()
+                for run in runs}
+        summaries[" ".join(sorted(json.loads(o).get("loss", "default") for o in loss))] = summary
+    print(markdown(summaries))
+    if args.json:
+        write_text_atomic(args.json, json.dumps(summaries, indent=1))
+
+
+if __name__ == "__main__":
+    main()
