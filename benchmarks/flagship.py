@@ -1,12 +1,16 @@
 """The flagship switch's three questions from finished runs and oracle files: is there headroom after the switch,
 does the loss point towards it, do the learners take it?
 
-Reads results folders written by `cqp-env run` and `cqp-env oracle` (one per loss, each holding every learner and
-the oracle files of the same scenario and seeds) and prints, over the recovery window after the switch (the
-frames the report's `recovery` averages): the frozen Θ, the hindsight oracle and the loss oracle, and for each
-learner its recovery, its paired gain over the frozen Θ and the share of the oracle's headroom that gain is.
+With `--run OUT` it first runs the switch (scenarios/drive_0093_to_0071.yaml cut to `--frames` per segment) on
+evaluation worlds under each loss, every learner at the spec `cqp-env tune-learners` chose for it under that loss,
+and fits the oracle, as `cqp-env run` and `cqp-env oracle` do (resumable: finished runs and oracle files are
+kept); then, or given results folders (one per loss, each holding every learner and the oracle files of the same
+scenario and seeds), it prints over the recovery window after the switch (the frames the report's `recovery`
+averages): the frozen Θ, the hindsight oracle and the loss oracle, and for each learner its recovery, its paired
+gain over the frozen Θ and the share of the oracle's headroom that gain is.
 
-    .venv/bin/python benchmarks/flagship.py out/flagship/thesis out/flagship/tuned --json flagship.json
+    .venv/bin/python benchmarks/flagship.py --run out/flagship --frames 60 --seeds 0 1 2 3 4 --json flagship.json
+    .venv/bin/python benchmarks/flagship.py out/flagship/thesis out/flagship/tuned      # the tables again
 
 Every cell is the mean ± 95 % CI (t) over seeds (the values below three); differences are paired by seed.
 """
@@ -14,12 +18,39 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 import numpy as np
+import yaml
 
+from cqp_env.cli import main as cqp_env
 from cqp_env.core.metrics import format_interval, interval_label
 from cqp_env.core.storage import write_text_atomic
+from cqp_env.runs.learner_specs import tuned_specs
 from cqp_env.runs.report import collect, collect_oracles
+from cqp_env.scenarios import derived_mapping
+
+SWITCH = Path(__file__).resolve().parents[1] / "scenarios" / "drive_0093_to_0071.yaml"
+
+
+def run_flagship(out, frames: int, seeds, losses=("thesis", "tuned"), switch=SWITCH, oracle_options=()) -> list:
+    """Run every learner and fit the oracle on the switch cut to `frames` per segment, one folder per loss
+    (OUT/<loss>); returns the folders. Each step resumes what an interrupted call left."""
+    out = Path(out)
+    mapping = derived_mapping(switch, name=f"flagship_{frames}")
+    for segment in mapping["segments"]:
+        segment["frames"] = frames
+    scenario = write_text_atomic(out / f"flagship_{frames}.yaml", yaml.safe_dump(mapping, sort_keys=False))
+    common = ["--worlds", "evaluation", "--seeds", *map(str, seeds), "--cache", str(out / ".cache")]
+    folders = []
+    for loss in losses:
+        folder = out / loss
+        learners = ["frozen", *tuned_specs(loss).values()]
+        for command in (["run", str(scenario), "--learners", *learners], ["oracle", str(scenario), *oracle_options]):
+            if cqp_env([*command, *common, "--set", f"loss={loss}", "--out", str(folder)]) != 0:
+                raise SystemExit(f"cqp-env {command[0]} failed under loss {loss}")
+        folders.append(folder)
+    return folders
 
 
 def window(summary) -> slice:
@@ -85,11 +116,17 @@ def markdown(summaries: dict) -> str:
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("results", nargs="+", help="results folders, one per loss (each named after its loss)")
+    parser.add_argument("results", nargs="*", help="results folders, one per loss")
+    parser.add_argument("--run", metavar="OUT", help="first run the switch and its oracles into OUT/<loss>")
+    parser.add_argument("--frames", type=int, default=60, help="with --run: frames per segment (default 60)")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4], help="with --run: run seeds")
     parser.add_argument("--json", help="write the per-seed numbers here")
     args = parser.parse_args(argv)
+    folders = run_flagship(args.run, args.frames, args.seeds) if args.run else args.results
+    if not folders:
+        parser.error("give results folders or --run OUT")
     summaries = {}
-    for folder in args.results:
+    for folder in folders:
         summary = loss_summary(folder)
         loss = {json.dumps(run[0].get("env_overrides") or {}) for runs in collect(folder).popitem()[1].values()
                 for run in runs}
