@@ -40,7 +40,8 @@ from cqp_env.core.classes import N_CLASSES, N_THETA, UNKNOWN, UNLABELLED, initia
 from cqp_env.crf import LossWeights, loss, loss_and_grad, solve_relaxed
 from cqp_env.online.env import SegmentationStream
 from cqp_env.core.metrics import scores
-from cqp_env.core.storage import write_text_atomic
+from cqp_env.core.storage import set_aside, write_text_atomic
+from cqp_env.online.run_key import run_key
 
 
 @dataclass(frozen=True)
@@ -225,6 +226,33 @@ def _mean(values) -> float:
     return float(np.nanmean(values)) if np.any(np.isfinite(values)) else float("nan")
 
 
+def oracle_key(env, budget, seed: int) -> str:
+    """The key of an oracle file: a run's key (cqp_env.online.run_key: the scenario as cut, its worlds, the env
+    options and loss, the models) with the oracle's budget in the learner's place; `env` not yet reset."""
+    return run_key(env, f"oracle {budget!r}", seed)["digest"]
+
+
+def current_oracle_file(path, scenario, seed=0, env_options=None, cache_dir=None, budget=None) -> bool:
+    """Whether `path` holds the oracle of this scenario, run seed, env options and budget. A file of another
+    setting (another frame count, world, loss, model or budget) goes to superseded/<its key>/, an unreadable one
+    to corrupt/, each with a message naming it, so that the caller refits; nothing is deleted."""
+    path = Path(path)
+    if not path.exists():
+        return False
+    try:
+        old = json.loads(path.read_text()).get("key") or "unkeyed"
+    except (ValueError, UnicodeDecodeError, AttributeError) as error:
+        set_aside([path], path.parent / "corrupt", f"{path}: unreadable oracle file ({error})", then="it is refitted")
+        return False
+    env = SegmentationStream(scenario, cache_dir=cache_dir, **(env_options or {}))
+    digest = oracle_key(env, budget or OracleBudget(), seed)
+    if old != digest:
+        set_aside([path], path.parent / "superseded" / old,
+                  f"{path}: oracle of another setting (key {old}, now {digest})", then="it is refitted")
+        return False
+    return True
+
+
 def write_oracle_file(path, scenario, seed=0, env_options=None, cache_dir=None, budget=None, progress=True) -> dict:
     """Fit `scenario_oracles` and write them to `path` as JSON, atomically; returns the oracle file's content."""
     result = scenario_oracles(scenario, seed, env_options, cache_dir=cache_dir, budget=budget, progress=progress)
@@ -237,6 +265,7 @@ def scenario_oracles(scenario, seed=0, env_options=None, cache_dir=None, budget=
     loss oracle, on the frames the env streams for that seed (the env's own ScenarioFrames)."""
     budget = budget or OracleBudget()
     env = SegmentationStream(scenario, cache_dir=cache_dir, **(env_options or {}))
+    key = oracle_key(env, budget, seed)
     env.reset(seed=int(seed))
     scenario, frames, options, weights = env.scenario, env.scenario_frames, env.options, env.loss_weights
     solver = {"pairwise": options.pairwise, "iterations": options.iterations}
@@ -267,7 +296,7 @@ def scenario_oracles(scenario, seed=0, env_options=None, cache_dir=None, budget=
             "loss_oracle": {"accuracy": local.accuracy, "macro_f1": local.macro_f1, "theta": local.theta.tolist(),
                             "loss": local.objective},
         })
-    return {"scenario": scenario.name, "seed": int(seed), "env_overrides": dict(env_options or {}),
+    return {"scenario": scenario.name, "seed": int(seed), "key": key, "env_overrides": dict(env_options or {}),
             "env_options": dataclasses.asdict(options), "budget": dataclasses.asdict(budget),
             "loss": {"weights": dataclasses.asdict(weights), **solver},
             "stand_ins": [{"segment": s, "kitti": str(k), "stand_in": str(t)} for s, k, t in frames.substitutions],

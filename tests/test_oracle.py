@@ -180,3 +180,20 @@ def test_the_flagship_run_gives_every_tuned_learner_and_the_oracle_and_resumes(t
     before = {p: p.stat().st_mtime_ns for p in folder.rglob("*.json")}
     flagship.run_flagship(tmp_path / "out", 3, [0], losses=("thesis",), switch=switch, oracle_options=budget)
     assert {p: p.stat().st_mtime_ns for p in folder.rglob("*.json")} == before   # read back, not rerun
+
+
+def test_an_oracle_file_of_another_frame_count_or_budget_is_set_aside_and_refitted(tmp_path, tiny_scenario_file, capsys):
+    longer = tiny_scenario_file(learners=["frozen"], seeds=[0], recovery_frames=2, frames=(3, 4))
+    out = tmp_path / "out"
+    assert oracle_command(longer, out, "--seed", "0") == 0
+    path = out / "tiny" / "oracle__seed0.json"
+    first = json.loads(path.read_text())
+    assert oracle_command(longer, out, "--seed", "0") == 0 and "exists, skipped" in capsys.readouterr().out
+    shorter = tiny_scenario_file(learners=["frozen"], seeds=[0], recovery_frames=2, frames=(3, 3))
+    assert oracle_command(shorter, out, "--seed", "0") == 0               # the same file name, fewer frames
+    assert "oracle of another setting" in capsys.readouterr().err
+    refitted = json.loads(path.read_text())
+    assert [s["frames"] for s in refitted["segments"]] == [3, 3] and refitted["key"] != first["key"]
+    assert json.loads((out / "tiny" / "superseded" / first["key"] / path.name).read_text()) == first
+    assert oracle_command(shorter, out, "--seed", "0", "--budget", "steps=16") == 0   # another budget: refitted
+    assert json.loads(path.read_text())["budget"]["steps"] == 16

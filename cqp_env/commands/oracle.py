@@ -4,7 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cqp_env.commands import add_cache_option, add_kitti_option, add_seeds_option, add_worlds_option, parse_overrides, scenario_for_run
-from cqp_env.oracle import OracleBudget, write_oracle_file
+from cqp_env.oracle import OracleBudget, current_oracle_file, write_oracle_file
 from cqp_env.runs.runner import frames_cache, learner_slug
 from cqp_env.scenarios import load_scenario
 
@@ -42,11 +42,11 @@ def run(args) -> int:
     for seed in args.seeds if args.seeds is not None else loaded.seeds:
         scenario = scenario_for_run(loaded, seed, args.worlds, args.out)  # as `run` runs it
         path = oracle_path(args.out, scenario.name, seed, overrides)
-        if path.exists() and not args.force:
+        cache = frames_cache(args.out, args.cache)
+        if not args.force and current_oracle_file(path, scenario, seed, overrides, cache, budget):
             print(f"{path}: exists, skipped (--force refits)")
             continue
-        result = write_oracle_file(path, scenario, seed, overrides, cache_dir=frames_cache(args.out, args.cache),
-                                   budget=budget)
+        result = write_oracle_file(path, scenario, seed, overrides, cache_dir=cache, budget=budget)
         for segment in result["segments"]:
             print(f"{scenario.name} seed {seed} {segment['name']:<16} frozen {segment['frozen']['accuracy']:.4f}  "
                   f"oracle {segment['oracle']['accuracy']:.4f}  loss oracle {segment['loss_oracle']['accuracy']:.4f}")

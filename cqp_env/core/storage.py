@@ -78,3 +78,23 @@ def load_npz(path, what, required=(), format_version=None, error=ValueError) -> 
         if found != format_version:
             raise error(f"{path}: format_version is {found}, expected {format_version}")
     return contents
+
+
+def set_aside(paths, folder, reason: str, then: str = "it is redone") -> None:
+    """Move the files that exist among `paths` into `folder` (never overwriting: a taken name gets .1, .2, …)
+    and say why on stderr, above any progress bar; a stale or unreadable result is kept, never deleted."""
+    import sys
+
+    from tqdm import tqdm
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    for path in map(Path, paths):
+        if path.exists():
+            target, suffix = folder / path.name, 1
+            while target.exists():
+                target = folder / f"{path.stem}.{suffix}{path.suffix}"
+                suffix += 1
+            os.replace(path, target)
+    tqdm.write(f"{reason}: set aside in {folder}, {then}", file=sys.stderr)
+

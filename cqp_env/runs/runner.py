@@ -31,7 +31,7 @@ from cqp_env.core.classes import N_THETA
 from cqp_env.online.env import SegmentationStream
 from cqp_env.online.run_key import run_key
 from cqp_env.scenarios import load_scenario
-from cqp_env.core.storage import write_text_atomic
+from cqp_env.core.storage import set_aside, write_text_atomic
 from cqp_env.online.scenario_frames import ScenarioFrames, StandInWarning, results_cache_dir
 from cqp_env.core.workers import ignore_interrupts
 # torch and ray are imported inside the functions that use them: each takes seconds to load and `cqp-env --help` must not pay for it
@@ -154,16 +154,7 @@ def finished_summary(task: RunTask, digest: str) -> dict | None:
 
 def _set_aside(task: RunTask, folder: Path, reason: str):
     """Move a run's files into `folder` (never overwriting) and say so on stderr."""
-    folder.mkdir(parents=True, exist_ok=True)
-    for path in (task.summary_path, task.frames_path):
-        if path.exists():
-            target = folder / path.name
-            suffix = 1
-            while target.exists():
-                target = folder / f"{path.stem}.{suffix}{path.suffix}"
-                suffix += 1
-            os.replace(path, target)
-    tqdm.write(f"{reason}: set aside in {folder}, the run is redone", file=sys.stderr)
+    set_aside((task.summary_path, task.frames_path), folder, reason, then="the run is redone")
 
 
 def is_finished(task: RunTask) -> bool:

@@ -23,7 +23,7 @@ from cqp_env.scenarios import Scenario, derived_mapping, load_scenario
 from cqp_env.core.storage import write_text_atomic
 from cqp_env.online.scenario_frames import StandInWarning
 from cqp_env.online.scenario_frames import ScenarioFrames, results_cache_dir
-from cqp_env.oracle import write_oracle_file
+from cqp_env.oracle import current_oracle_file, write_oracle_file
 # torch is imported inside the oracle worker: it takes seconds to load and `cqp-env --help` must not pay for it
 
 WORLDS = "evaluation"
@@ -115,7 +115,8 @@ def _fit_oracle(job) -> str:
 
 def fit_oracles(scenarios, seeds, out, budget, workers: int = 2, progress: bool = True):
     """The oracle of every cut scenario and run seed that has none yet, on `workers` processes."""
-    jobs = [(s, int(k), str(out), budget) for s in scenarios for k in seeds if not oracle_file(out, s, k).exists()]
+    jobs = [(s, int(k), str(out), budget) for s in scenarios for k in seeds
+            if not current_oracle_file(oracle_file(out, s, k), s, k, {"loss": ORACLE_LOSS}, results_cache_dir(out), budget)]
     with tqdm(total=len(jobs), desc="oracles", unit="fit", disable=not progress) as bar:
         if workers == 1:
             for job in jobs:
