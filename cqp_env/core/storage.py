@@ -7,11 +7,13 @@ give them (mkstemp alone makes them 0600).
 from __future__ import annotations
 
 import os
+import sys
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 TEMP_SUFFIX = ".tmp"
 
@@ -83,10 +85,6 @@ def load_npz(path, what, required=(), format_version=None, error=ValueError) -> 
 def set_aside(paths, folder, reason: str, then: str = "it is redone") -> None:
     """Move the files that exist among `paths` into `folder` (never overwriting: a taken name gets .1, .2, …)
     and say why on stderr, above any progress bar; a stale or unreadable result is kept, never deleted."""
-    import sys
-
-    from tqdm import tqdm
-
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     for path in map(Path, paths):
