@@ -26,6 +26,7 @@ import yaml
 from cqp_env.cli import main as cqp_env
 from cqp_env.core.metrics import format_interval, interval_label
 from cqp_env.core.storage import write_text_atomic
+from cqp_env.oracle import oracle_frame_accuracy
 from cqp_env.runs.learner_specs import tuned_specs
 from cqp_env.runs.report import collect, collect_oracles
 from cqp_env.scenarios import derived_mapping
@@ -61,15 +62,15 @@ def window(summary) -> slice:
 
 def oracle_window(oracle, frames: slice) -> dict:
     """Mean frozen, oracle and loss-oracle accuracy of one oracle file over the given stream frames."""
-    per_frame = {name: np.concatenate([np.asarray(s["frame_accuracy"][name], dtype=np.float64)
-                                       for s in oracle["segments"]]) for name in ("frozen", "oracle", "loss_oracle")}
-    return {name: float(np.nanmean(values[frames])) for name, values in per_frame.items()}
+    return {name: float(np.nanmean(oracle_frame_accuracy(oracle, name)[frames]))
+            for name in ("frozen", "oracle", "loss_oracle")}
 
 
 def loss_summary(results_dir) -> dict:
-    """{"seeds", "frozen", "oracle", "loss_oracle", "learners": {label: {"recovery", "gain"}}} of one folder,
-    per seed (the seeds every learner and the oracle share)."""
+    """{"loss", "seeds", "frozen", "oracle", "loss_oracle", "learners": {label: {"recovery", "gain", "share"}}} of
+    one folder, per seed (the seeds every learner and the oracle share); "loss" is the runs' `--set loss=`."""
     (scenario, learners), = collect(results_dir).items()
+    losses = {(run[0].get("env_overrides") or {}).get("loss", "default") for runs in learners.values() for run in runs}
     oracles = {seed: oracle for (seed, _), oracle in collect_oracles(results_dir)[scenario].items()}
     seeds = sorted(set(oracles).intersection(*({run[0]["seed"] for run in runs} for runs in learners.values())))
     if not seeds:
@@ -77,7 +78,7 @@ def loss_summary(results_dir) -> dict:
     frames = window(next(iter(learners.values()))[0][0])
     base = [oracle_window(oracles[seed], frames) for seed in seeds]
     out = {name: [b[name] for b in base] for name in ("frozen", "oracle", "loss_oracle")}
-    out["seeds"] = seeds
+    out["seeds"], out["loss"] = seeds, " ".join(sorted(losses))
     frozen_label = next(label for label in learners if label.startswith("frozen"))
     frozen = np.array([run[0]["recovery"] for run in learners[frozen_label] if run[0]["seed"] in seeds])
     headroom = np.array(out["oracle"]) - np.array(out["frozen"])
@@ -125,12 +126,7 @@ def main(argv=None):
     folders = run_flagship(args.run, args.frames, args.seeds) if args.run else args.results
     if not folders:
         parser.error("give results folders or --run OUT")
-    summaries = {}
-    for folder in folders:
-        summary = loss_summary(folder)
-        loss = {json.dumps(run[0].get("env_overrides") or {}) for runs in collect(folder).popitem()[1].values()
-                for run in runs}
-        summaries[" ".join(sorted(json.loads(o).get("loss", "default") for o in loss))] = summary
+    summaries = {summary["loss"]: summary for summary in map(loss_summary, folders)}
     print(markdown(summaries))
     if args.json:
         write_text_atomic(args.json, json.dumps(summaries, indent=1))

@@ -40,7 +40,7 @@ from cqp_env.core.classes import N_CLASSES, N_THETA, UNKNOWN, UNLABELLED, initia
 from cqp_env.crf import LossWeights, loss, loss_and_grad, solve_relaxed
 from cqp_env.online.env import SegmentationStream
 from cqp_env.core.metrics import scores
-from cqp_env.core.storage import set_aside, write_text_atomic
+from cqp_env.core.storage import keyed_result, write_text_atomic
 from cqp_env.online.run_key import run_key
 
 
@@ -234,23 +234,18 @@ def oracle_key(env, budget, seed: int) -> str:
 
 def current_oracle_file(path, scenario, seed=0, env_options=None, cache_dir=None, budget=None) -> bool:
     """Whether `path` holds the oracle of this scenario, run seed, env options and budget. A file of another
-    setting (another frame count, world, loss, model or budget) goes to superseded/<its key>/, an unreadable one
-    to corrupt/, each with a message naming it, so that the caller refits; nothing is deleted."""
-    path = Path(path)
-    if not path.exists():
-        return False
-    try:
-        old = json.loads(path.read_text()).get("key") or "unkeyed"
-    except (ValueError, UnicodeDecodeError, AttributeError) as error:
-        set_aside([path], path.parent / "corrupt", f"{path}: unreadable oracle file ({error})", then="it is refitted")
+    setting (another frame count, world, loss, model or budget) or an unreadable one is set aside, as a stale
+    run is (`keyed_result`), so that the caller refits; the key is only computed when there is a file."""
+    if not Path(path).exists():
         return False
     env = SegmentationStream(scenario, cache_dir=cache_dir, **(env_options or {}))
     digest = oracle_key(env, budget or OracleBudget(), seed)
-    if old != digest:
-        set_aside([path], path.parent / "superseded" / old,
-                  f"{path}: oracle of another setting (key {old}, now {digest})", then="it is refitted")
-        return False
-    return True
+    return keyed_result(path, digest, then="it is refitted") is not None
+
+
+def oracle_frame_accuracy(oracle: dict, which: str = "oracle") -> np.ndarray:
+    """Per-frame accuracy of an oracle file's Θ (or `frozen`, `loss_oracle`) over the whole stream."""
+    return np.concatenate([np.asarray(s["frame_accuracy"][which], dtype=np.float64) for s in oracle["segments"]])
 
 
 def write_oracle_file(path, scenario, seed=0, env_options=None, cache_dir=None, budget=None, progress=True) -> dict:

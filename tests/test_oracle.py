@@ -191,7 +191,7 @@ def test_an_oracle_file_of_another_frame_count_or_budget_is_set_aside_and_refitt
     assert oracle_command(longer, out, "--seed", "0") == 0 and "exists, skipped" in capsys.readouterr().out
     shorter = tiny_scenario_file(learners=["frozen"], seeds=[0], recovery_frames=2, frames=(3, 3))
     assert oracle_command(shorter, out, "--seed", "0") == 0               # the same file name, fewer frames
-    assert "oracle of another setting" in capsys.readouterr().err
+    assert "oracle__seed0.json: result of another setting" in capsys.readouterr().err
     refitted = json.loads(path.read_text())
     assert [s["frames"] for s in refitted["segments"]] == [3, 3] and refitted["key"] != first["key"]
     assert json.loads((out / "tiny" / "superseded" / first["key"] / path.name).read_text()) == first

@@ -6,6 +6,7 @@ give them (mkstemp alone makes them 0600).
 """
 from __future__ import annotations
 
+import json
 import os
 import sys
 import tempfile
@@ -95,4 +96,26 @@ def set_aside(paths, folder, reason: str, then: str = "it is redone") -> None:
                 suffix += 1
             os.replace(path, target)
     tqdm.write(f"{reason}: set aside in {folder}, {then}", file=sys.stderr)
+
+
+def keyed_result(path, digest: str, companions=(), then: str = "it is redone") -> dict | None:
+    """The JSON object at `path` when its "key" is `digest`, else None (also when there is none). An unreadable
+    one is set aside in corrupt/, one of another key (what made it changed since) in superseded/<its key>/,
+    with its `companions` (a run's CSV) and a message naming it; nothing is deleted."""
+    path = Path(path)
+    if not path.exists():
+        return None
+    try:
+        result = json.loads(path.read_text())
+        if not isinstance(result, dict):
+            raise ValueError(f"a JSON {type(result).__name__}, not an object")
+    except (ValueError, UnicodeDecodeError) as error:
+        set_aside((path, *companions), path.parent / "corrupt", f"{path}: unreadable result ({error})", then)
+        return None
+    if result.get("key") != digest:
+        old = result.get("key") or "unkeyed"
+        set_aside((path, *companions), path.parent / "superseded" / old,
+                  f"{path}: result of another setting (key {old}, now {digest})", then)
+        return None
+    return result
 

@@ -20,6 +20,7 @@ from cqp_env.core.metrics import MIN_INTERVAL_VALUES, format_interval, interval_
 from cqp_env.runs.learner_specs import short_labels
 from cqp_env.runs.plot_style import (CLASS_LINE_COLOURS, frame_axis, integer_ticks, learner_colours, mark_freeze,
                                     seed_curves, segment_spans)
+from cqp_env.oracle import oracle_frame_accuracy
 from cqp_env.runs.runner import learner_slug, read_csv
 from cqp_env.core.storage import atomic_open, write_text_atomic
 # matplotlib is imported inside the plotting functions: it is slow to load and the tables need none of it
@@ -141,7 +142,7 @@ def headroom_table(oracles: dict) -> str:
 
 def frame_regret(oracle: dict, frames: dict) -> np.ndarray:
     """Oracle − learner accuracy on each scored frame of a run (NaN where either is missing)."""
-    per_frame = np.concatenate([np.asarray(s["frame_accuracy"]["oracle"], dtype=np.float64) for s in oracle["segments"]])
+    per_frame = oracle_frame_accuracy(oracle)
     index = frames["frame"].astype(int)
     inside = index < len(per_frame)
     regret = np.full(len(index), np.nan)

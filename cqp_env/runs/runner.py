@@ -31,7 +31,7 @@ from cqp_env.core.classes import N_THETA
 from cqp_env.online.env import SegmentationStream
 from cqp_env.online.run_key import run_key
 from cqp_env.scenarios import load_scenario
-from cqp_env.core.storage import set_aside, write_text_atomic
+from cqp_env.core.storage import keyed_result, write_text_atomic
 from cqp_env.online.scenario_frames import ScenarioFrames, StandInWarning, results_cache_dir
 from cqp_env.core.workers import ignore_interrupts
 # torch and ray are imported inside the functions that use them: each takes seconds to load and `cqp-env --help` must not pay for it
@@ -134,27 +134,7 @@ def finished_summary(task: RunTask, digest: str) -> dict | None:
     option, the loss, a model or the learner changed since) to <scenario>/superseded/<old key>/, each with a
     message naming the file; the run's CSV goes with it. Nothing is deleted.
     """
-    path = task.summary_path
-    if not path.exists():
-        return None
-    try:
-        summary = json.loads(path.read_text())
-        if not isinstance(summary, dict):
-            raise ValueError(f"a JSON {type(summary).__name__}, not an object")
-    except (ValueError, UnicodeDecodeError) as error:
-        _set_aside(task, path.parent / "corrupt", f"{path}: unreadable result ({error})")
-        return None
-    if summary.get("key") != digest:
-        old = summary.get("key") or "unkeyed"
-        _set_aside(task, path.parent / "superseded" / old,
-                   f"{path}: result of another setting (key {old}, now {digest})")
-        return None
-    return summary
-
-
-def _set_aside(task: RunTask, folder: Path, reason: str):
-    """Move a run's files into `folder` (never overwriting) and say so on stderr."""
-    set_aside((task.summary_path, task.frames_path), folder, reason, then="the run is redone")
+    return keyed_result(task.summary_path, digest, (task.frames_path,), then="the run is redone")
 
 
 def is_finished(task: RunTask) -> bool:

@@ -11,7 +11,7 @@ import numpy as np
 
 from cqp_env.core.classes import N_CLASSES
 from cqp_env.core.metrics import interval_label
-from cqp_env.reproduce.chapter4.runs import oracle_frame_accuracy
+from cqp_env.oracle import oracle_frame_accuracy
 from cqp_env.reproduce.cells import MACRO, TABLE_CLASSES, cell, interval_entry, plain
 from cqp_env.reproduce.chapter4.thesis import TABLE_4_2, TABLE_4_3
 from cqp_env.runs.plot_style import segment_spans

@@ -13,7 +13,6 @@ from pathlib import Path
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 
-import numpy as np
 import yaml
 from threadpoolctl import threadpool_limits
 from tqdm.auto import tqdm
@@ -132,8 +131,3 @@ def fit_oracles(scenarios, seeds, out, budget, workers: int = 2, progress: bool 
 def read_oracles(scenario: Scenario, seeds, out) -> list:
     """The oracle files of a cut scenario, one per run seed, in seed order."""
     return [json.loads(oracle_file(out, scenario, s).read_text()) for s in seeds]
-
-
-def oracle_frame_accuracy(oracle: dict, which: str = "oracle") -> np.ndarray:
-    """Per-frame accuracy of the oracle's Θ (or `frozen`, `loss_oracle`) over the whole stream."""
-    return np.concatenate([np.asarray(s["frame_accuracy"][which], dtype=np.float64) for s in oracle["segments"]])
