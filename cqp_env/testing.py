@@ -20,6 +20,7 @@ import numpy as np
 import learners
 from cqp_env.online.env import SegmentationStream
 from cqp_env.core.metrics import format_interval, interval_label
+from cqp_env.core.paired import decide  # noqa: F401  (public: a verdict for users' own test suites)
 from cqp_env.runs.runner import run_episode, summarise
 from cqp_env.scenarios import load_scenario
 
