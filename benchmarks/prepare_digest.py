@@ -40,7 +40,7 @@ def array_digest(array) -> str:
 def frame_digests(problem) -> dict:
     """Digest of each FrameProblem field, and the laser figures of its meta as they are."""
     out = {name: array_digest(getattr(problem, name)) for name in FIELDS}
-    out.update({f"meta.{key}": problem.meta[key] for key in META})
+    out.update({f"meta.{key}": problem.meta.get(key) for key in META})  # a scanless frame has no laser figures
     return out
 
 

@@ -130,8 +130,9 @@ def test_the_checks_see_a_planted_back_edge_and_cycle():
 # Imports sit at the top of a module (docs/layering.md). One stays inside a function only so that a heavy library
 # does not load at `import cqp_env` or `cqp-env --help`: the library itself, or a module of ours that imports
 # one at its top (each checked below to really load it).
-HEAVY = ("torch", "torchvision", "matplotlib", "optuna", "ray", "open3d", "sklearn", "scipy.stats")
+HEAVY = ("torch", "torchvision", "matplotlib", "optuna", "ray", "open3d", "sklearn", "scipy.stats", "numba")
 HEAVY_MODULES = {"cqp_env.perception.fcn": "torch", "cqp_env.perception.training": "torch",
+                 "cqp_env.perception.slic_kernel": "numba",
                  "cqp_env.sources.synthetic": "open3d", "cqp_env.sources.synthetic.writer": "open3d",
                  "cqp_env.sources.synthetic.overlays": "open3d"}
 

@@ -3,18 +3,23 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
+# the SLIC kernel (numba) is imported inside slic_superpixels: numba takes a second to load and `cqp-env --help`
+# must not pay for it
 
 
 def slic_superpixels(image, n_segments=1600, compactness=20.0, sigma=1.0, min_size_factor=0.2, max_num_iter=5):
     """Over-segment an RGB image with SLIC; returns (H×W int32 map with contiguous ids 0..m-1, m).
 
-    OpenCV's SLIC (ximgproc) on the Gaussian-smoothed (σ = `sigma`) 8-bit Lab image, grid step
-    √(HW / n_segments), `compactness` as its ruler, `max_num_iter` iterations, then segments smaller than
-    `min_size_factor` of the grid cell merged into a neighbour. Five iterations take ~0.1 s on a KITTI
-    frame, under a third of scikit-image's `slic` at 10, with better boundary recall and undersegmentation
-    error than scikit-image's on simulated ground truth (tests/test_perception_image.py; 10 iterations gain
-    under 1 point of either). It is deterministic, whatever the thread count.
+    OpenCV's SLIC (ximgproc's algorithm SLIC) on the Gaussian-smoothed (σ = `sigma`) 8-bit Lab image, grid
+    step √(HW / n_segments), `compactness` as its ruler, `max_num_iter` iterations, then segments smaller than
+    `min_size_factor` of the grid cell merged into a neighbour. It runs as cqp_env.perception.slic_kernel,
+    which gives cv2.ximgproc's labels bit for bit in about a third of its time (~30 ms on a KITTI frame
+    against ~90; scikit-image's `slic` at 10 iterations takes ~300). OpenCV's SLIC has better boundary
+    recall and undersegmentation error than scikit-image's on simulated ground truth
+    (tests/test_perception_image.py; 10 iterations gain under 1 point of either). It is deterministic.
     """
+    from cqp_env.perception.slic_kernel import slic_labels
+
     image = np.asarray(image)
     if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8:
         raise ValueError(f"image must be an H×W×3 uint8 RGB array, got {image.shape} {image.dtype}")
@@ -26,11 +31,7 @@ def slic_superpixels(image, n_segments=1600, compactness=20.0, sigma=1.0, min_si
     step = max(1, int(round(np.sqrt(height * width / int(n_segments)))))
     smooth = cv2.GaussianBlur(image, (0, 0), sigma) if sigma > 0 else image
     lab = cv2.cvtColor(np.ascontiguousarray(smooth), cv2.COLOR_RGB2Lab)
-    slic = cv2.ximgproc.createSuperpixelSLIC(lab, algorithm=cv2.ximgproc.SLIC, region_size=step,
-                                             ruler=float(compactness))
-    slic.iterate(int(max_num_iter))
-    slic.enforceLabelConnectivity(int(round(100 * min_size_factor)))
-    segments = slic.getLabels()  # ids 0..K−1 with gaps where segments were merged
+    segments = slic_labels(lab, step, float(compactness), int(max_num_iter), int(round(100 * min_size_factor)))
     # each id's rank among the ids present (as np.unique's inverse, without sorting the 466k pixels)
     present = np.bincount(segments.ravel()) > 0
     rank = (np.cumsum(present) - 1).astype(np.int32)
