@@ -38,6 +38,14 @@ def test_below_three_values_the_values_themselves():
     assert format_interval([-0.02, 0.01], signed=True) == "-0.020, +0.010"
 
 
+def test_a_diverging_figure_prints_in_scientific_notation():
+    huge = [3.1e89, 4.2e89, 5.0e89]
+    text = format_interval(huge, digits=1)
+    assert len(text) < 22 and text.startswith("4.10e+89 ± ") and "e+89" in text.split(" ± ")[1]
+    assert format_interval([-2.5e7, 12.0], signed=True) == "-2.50e+07, +12.000"
+    assert format_interval([999999.0]) == "999999.000"
+
+
 def test_a_standard_deviation_is_labelled():
     assert format_sd(VALUES) == f"{np.mean(VALUES):.3f} (sd {np.std(VALUES, ddof=1):.3f}, n = 5)"
 
@@ -59,8 +67,8 @@ def test_compare_learners_table_and_markdown():
     comparison = Comparison("s", 5, [3], runs)
     text, markdown = str(comparison), comparison.markdown()
     assert "mean ± 95 % CI (t), n = 5 seeds" in text and t_cell(VALUES) in text and "± 0.0" not in text
-    assert markdown.splitlines()[0] == "s: mean ± 95 % CI (t), n = 5 seeds"
-    assert markdown.splitlines()[4].startswith(f"| a | {t_cell(VALUES)} |")
+    assert markdown.splitlines()[0] == "s: mean ± 95 % CI (t), n = 5 seeds, unpaired"
+    assert markdown.splitlines()[5].startswith(f"| a | {t_cell(VALUES)} |")
 
 
 def test_reproduce_cells_and_the_leaderboard():

@@ -55,11 +55,32 @@ def test_compare_learners_is_seeded(table):
     assert again.runs[0] == next(r for r in table.runs if r["learner"] == "adagrad")
 
 
-def test_assert_recovers_passes_and_fails_with_the_table():
-    result = assert_recovers("frozen", baseline=WRECK, scenario=SWITCH, seeds=(0,), margin=0.05)
+def test_assert_recovers_asks_for_the_verdict_better_and_fails_with_the_table():
+    result = assert_recovers("frozen", baseline=WRECK, scenario=SWITCH, seeds=(0, 1, 2))
+    assert result.decisions()["learner"].verdict == "better"
     print(result)
-    with pytest.raises(AssertionError, match=r"mean gain \+0.000.*\n.*scenario testing_switch"):
-        assert_recovers("frozen", baseline="frozen", scenario=SWITCH, seeds=(0,))
+    with pytest.raises(AssertionError, match=r"equivalent, mean gain \+0.000.*\n.*scenario testing_switch"):
+        assert_recovers("frozen", baseline="frozen", scenario=SWITCH, seeds=(0, 1))
+    with pytest.raises(AssertionError, match=r"undecided, mean gain \+.* over 1 seeds"):
+        assert_recovers("frozen", baseline=WRECK, scenario=SWITCH, seeds=(0,))
+
+
+def test_margin_is_deprecated_and_taken_as_delta():
+    with pytest.warns(DeprecationWarning, match="margin"):
+        result = assert_recovers("frozen", baseline=WRECK, scenario=SWITCH, seeds=(0, 1, 2), margin=0.05)
+    assert result.delta == 0.05
+    with pytest.warns(DeprecationWarning):
+        assert assert_recovers("frozen", baseline=WRECK, scenario=SWITCH, seeds=(0, 1, 2), margin=0.0).delta == 0.01
+
+
+def test_the_table_pairs_every_learner_with_the_baseline(table):
+    decisions = table.decisions()
+    assert table.baseline_name == "frozen" and set(decisions) == {"adagrad", "sign"}
+    assert all(d.n == 1 and d.verdict == "undecided" for d in decisions.values())  # one seed decides nothing
+    text = str(table).splitlines()
+    assert "paired" in text[1] and "Holm over 2 learners" in text[1] and text[3].endswith("baseline")
+    with pytest.raises(ValueError, match="baseline 'adagrd' is not among"):
+        compare_learners(["frozen"], SWITCH, seeds=(0,), baseline="adagrd")
 
 
 def test_scenario_name_resolves_to_shipped_file_from_any_folder(tmp_path, monkeypatch):
@@ -95,6 +116,7 @@ def test_markdown_table_gives_the_t_interval_over_seeds_and_a_single_seed_alone(
     runs.append({"learner": "b", "seed": 0, "recovery": 0.25, "accuracy": 0.5, "macro_f1": 0.3, "loss": 2.0, "resets": 0})
     table = Comparison("s", 5, [3], runs).markdown().splitlines()
     low, high = scipy.stats.t.interval(0.95, 2, loc=0.7, scale=scipy.stats.sem([0.5, 0.7, 0.9]))
-    assert table[0] == "s: mean ± 95 % CI (t) over n = 1/3 seeds"
-    assert table[4] == f"| a | 0.700 ± {(high - low) / 2:.3f} | 0.600 ± 0.000 | 0.400 ± 0.000 | 3.0 ± 0.0 | 1.0 |"
-    assert table[5] == "| b | 0.250 | 0.500 | 0.300 | 2.0 | 0.0 |"
+    assert table[0] == "s: mean ± 95 % CI (t) over n = 1/3 seeds, unpaired"
+    assert table[1].startswith("Δ recovery vs a: Δ mean (95 % CI (t), paired) and verdict by seed")
+    assert table[5] == f"| a | 0.700 ± {(high - low) / 2:.3f} | 0.600 ± 0.000 | 0.400 ± 0.000 | 3.0 ± 0.0 | 1.0 | baseline |"
+    assert table[6] == "| b | 0.250 | 0.500 | 0.300 | 2.0 | 0.0 | -0.250 undecided |"

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from cqp_env.core.paired import decide, decide_family, pair_runs, t_interval, worlds_needed
+from cqp_env.core.paired import (decide, decide_family, decided_count, difference_cell, pair_runs, t_interval,
+                                 worlds_needed)
 from cqp_env.testing import decide as public_decide
 
 
@@ -160,3 +161,15 @@ def test_naive_stopping_fails_the_error_rate_test():
     rate = _rate(NOISE["normal"], _naive, seed=10)
     print(f"false verdicts of the naive rule: {rate:.4f}")
     assert rate > 0.05 + MONTE_CARLO
+
+
+def test_difference_cells_and_the_count_of_decided_verdicts():
+    better = decide([0.03, 0.02, 0.025, 0.028], delta=0.01)
+    low, high = t_interval([0.03, 0.02, 0.025, 0.028])
+    assert difference_cell(better) == f"+0.026 ({low:+.3f} to {high:+.3f}) better"
+    assert difference_cell(decide([0.02], delta=0.01)) == "+0.020 undecided"
+    assert difference_cell(decide([], delta=0.01)) == "—"
+    assert difference_cell(decide([3e7, 4e7, 5e7], delta=0.01)).startswith("+4.00e+07 (")
+    undecided = decide([0.05, -0.04, 0.03, -0.06], delta=0.01)
+    assert decided_count([better, undecided, better]) == "2 of 3 decided (2 better)"
+    assert decided_count([undecided]) == "0 of 1 decided"

@@ -138,18 +138,27 @@ def interval_label(n: int) -> str:
     return f"{INTERVAL_NAME}, n = {n}" if n >= MIN_INTERVAL_VALUES else f"values, n = {n}"
 
 
+LARGE = 1e6  # from this magnitude on a figure is printed in scientific notation (a diverging loss has 90 digits)
+
+
+def format_number(value: float, digits: int = 3, signed: bool = False) -> str:
+    """One figure with `digits` decimals, or 3 significant digits in scientific notation from |x| ≥ 1e6 on
+    ('1.23e+90'), so that a diverging learner's figure keeps to its column."""
+    sign = "+" if signed else ""
+    return f"{value:{sign}.2e}" if abs(value) >= LARGE else f"{value:{sign}.{digits}f}"
+
+
 def format_interval(values, digits: int = 3, signed: bool = False) -> str:
     """The one way a figure over seeds, worlds or frames is printed (docs/design.md "Intervals"): the finite
     values' mean ± the 95 % Student-t half-width, or below three values the values themselves ('0.700, 0.712');
-    '—' when none is finite. `signed` prints differences with their sign."""
+    '—' when none is finite. `signed` prints differences with their sign; see `format_number` for large ones."""
     values = _finite(values)
-    sign = "+" if signed else ""
     if not len(values):
         return "—"
     if len(values) < MIN_INTERVAL_VALUES:
-        return ", ".join(f"{v:{sign}.{digits}f}" for v in values)
+        return ", ".join(format_number(v, digits, signed) for v in values)
     mean, half = student_interval(values)
-    return f"{mean:{sign}.{digits}f} ± {half:.{digits}f}"
+    return f"{format_number(mean, digits, signed)} ± {format_number(half, digits)}"
 
 
 def labelled_interval(values, digits: int = 3, signed: bool = False) -> str:

@@ -16,6 +16,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from cqp_env.core.metrics import format_number
 # scipy.stats is imported inside the functions that use it: it is slow to load (docs/design.md "Layers")
 
 VERDICTS = ("better", "worse", "equivalent", "undecided")
@@ -259,3 +261,26 @@ def verdict_phrase(decision: Decision, unit: str = "points", scale: float = 100.
         return f"{decision.verdict} (n = {decision.n})"
     return (f"{decision.verdict} ({scale * decision.mean:+.1f}, 95 % CI (t) {scale * decision.low:+.1f} to "
             f"{scale * decision.high:+.1f} {unit}, paired, n = {decision.n})")
+
+
+DIFFERENCE_LABEL = "Δ mean (95 % CI (t), paired) and verdict"  # what a `difference_cell` holds, for headers
+
+
+def difference_cell(decision: Decision, digits: int = 3) -> str:
+    """A table cell of a paired difference and its verdict: '+0.031 (+0.012 to +0.050) better'; below two
+    differences the one difference and the verdict ('+0.031 undecided'), '—' with none."""
+    if decision.n == 0:
+        return "—"
+    mean = format_number(decision.mean, digits, signed=True)
+    if decision.n < MIN_WORLDS:
+        return f"{mean} {decision.verdict}"
+    low, high = (format_number(v, digits, signed=True) for v in (decision.low, decision.high))
+    return f"{mean} ({low} to {high}) {decision.verdict}"
+
+
+def decided_count(decisions) -> str:
+    """How many of some verdicts are decided, and which way: '3 of 10 decided (2 better, 1 worse)'."""
+    verdicts = [d.verdict for d in decisions]
+    ways = [f"{verdicts.count(v)} {v}" for v in VERDICTS[:3] if v in verdicts]
+    decided = len(verdicts) - verdicts.count("undecided")
+    return f"{decided} of {len(verdicts)} decided" + (f" ({', '.join(ways)})" if ways else "")
