@@ -97,6 +97,26 @@ def test_report_table_and_plots(tmp_path, tiny_scenario_file):
     assert "## tiny (values, n = 2 seeds)" in text
 
 
+def test_report_pairs_each_learner_with_frozen_by_run_key(tmp_path, tiny_scenario_file):
+    scenario = tiny_scenario_file(**RUNS, frames=(4, 4))
+    for learner, seeds in (("frozen", (0, 1)), ("adagrad", (1,))):
+        for seed in seeds:
+            run_one(scenario, learner, seed, tmp_path / "out", progress=False)
+    text = write_report(tmp_path / "out")
+    folder = tmp_path / "out" / "tiny"
+    summary = lambda name: json.loads((folder / f"{name}__seed1.json").read_text())
+    gain = summary("adagrad")["recovery"] - summary("frozen")["recovery"]
+    assert "| Δ vs frozen (paired) |" in text and "| baseline |" in text
+    assert f"| {gain:+.4f} undecided |" in text.split("| adagrad |")[1].split("\n")[0]
+    assert "adagrad: 1 run of the baseline without a partner left out" in text
+    assert "learner − frozen recovery on the same worlds" in text
+
+    alone = tmp_path / "alone"
+    run_one(scenario, "adagrad", 0, alone, progress=False)
+    text = write_report(alone)
+    assert "Δ vs frozen" not in text.split("\n- ")[0] and "no frozen run here" in text
+
+
 def test_a_single_seed_table_has_no_interval(tmp_path, tiny_scenario_file):
     scenario = tiny_scenario_file(**RUNS, frames=(4, 4))
     summary = run_one(scenario, "frozen", 0, tmp_path / "out", progress=False)

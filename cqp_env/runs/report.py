@@ -1,4 +1,5 @@
-"""Reports of finished runs: a learner × metric table (mean ± 95 % CI (t) over seeds) and the thesis's plots —
+"""Reports of finished runs: a learner × metric table (mean ± 95 % CI (t) over seeds, unpaired), each learner's
+difference to the frozen Θ in the ranked metric (paired by run key, with its verdict) and the thesis's plots —
 per-frame accuracy (Figure 4.2), Θ over time with switches marked (Figure 4.8) and the first frames
 after a switch (Figure 4.9). Where `cqp-env oracle` files lie beside the runs: headroom per segment
 (oracle − frozen accuracy), each learner's regret to the oracle (oracle − learner accuracy, per frame,
@@ -17,6 +18,7 @@ import numpy as np
 
 from cqp_env.core.classes import CLASS_NAMES, N_CLASSES
 from cqp_env.core.metrics import MIN_INTERVAL_VALUES, format_interval, interval_label
+from cqp_env.core.paired import DIFFERENCE_LABEL, decide_family, difference_cell, pair_runs
 from cqp_env.runs.learner_specs import short_labels
 from cqp_env.runs.plot_style import (CLASS_LINE_COLOURS, frame_axis, integer_ticks, learner_colours, mark_freeze,
                                     seed_curves, segment_spans)
@@ -27,6 +29,8 @@ from cqp_env.core.storage import atomic_open, write_text_atomic
 
 ORACLE_PREFIX = "oracle__"  # oracle files (cqp-env oracle) lie beside the runs: <scenario>/oracle[__k=v]__seed<k>.json
 THETA_COLUMNS = [f"theta_{i}" for i in range(3 * N_CLASSES)]
+BASELINE = "frozen"  # what the paired column compares every learner with
+DELTA = 0.01  # one point of the ranked metric: what a verdict calls equivalent (core.paired.decide's δ)
 
 
 def collect(results_dir) -> dict:
@@ -54,12 +58,40 @@ def collect(results_dir) -> dict:
     return ranked
 
 
+def ranked_metric(runs) -> str:
+    """What a report ranks learners by and pairs them on: recovery where the scenario has a switch, else accuracy."""
+    return "recovery" if runs[0][0].get("switch_frames") else "accuracy"
+
+
 def _rank_value(runs) -> float:
-    """What a report ranks learners by: mean recovery over seeds where the scenario has a switch, else mean
-    accuracy; ties by label (the demo's closing sentence ranks the same way)."""
-    key = "recovery" if runs[0][0].get("switch_frames") else "accuracy"
-    values = [run[0].get(key, np.nan) for run in runs]
+    """The ranked metric's mean over seeds; ties by label (the demo's closing sentence ranks the same way)."""
+    values = [run[0].get(ranked_metric(runs), np.nan) for run in runs]
     return float(np.nanmean(values)) if np.any(np.isfinite(values)) else -np.inf
+
+
+def _overrides_of(runs) -> str:
+    return json.dumps(runs[0][0].get("env_overrides") or {}, sort_keys=True)
+
+
+def frozen_pairings(learners: dict) -> dict:
+    """{label: Pairing} of every learner's ranked metric against the frozen Θ's runs of the same env overrides,
+    matched by run key (core.paired.pair_runs); learners without such frozen runs are absent."""
+    frozen = {_overrides_of(runs): runs for runs in learners.values() if runs[0][0]["learner"] == BASELINE}
+    pairings = {}
+    for label, runs in learners.items():
+        base = frozen.get(_overrides_of(runs))
+        if base is not None and runs is not base:
+            metric = ranked_metric(runs)
+            pairings[label] = pair_runs([run[0] for run in runs], [run[0] for run in base],
+                                        lambda summary: summary.get(metric, np.nan))
+    return pairings
+
+
+def frozen_decisions(pairings: dict) -> dict:
+    """{label: Decision} at δ = 0.01, the learners of a scenario one family under Holm; differences that are not
+    finite (a metric a run could not score) left out."""
+    differences = {label: p.differences[np.isfinite(p.differences)] for label, p in pairings.items()}
+    return decide_family(differences, delta=DELTA)
 
 
 def collect_oracles(results_dir) -> dict:
@@ -112,15 +144,36 @@ def _over_seeds(counts) -> str:
     return f"mean ± 95 % CI (t) over n = {'/'.join(map(str, counts))} seeds (the values where n < {MIN_INTERVAL_VALUES})"
 
 
-def summary_table(learners: dict, metrics) -> str:
+def summary_table(learners: dict, metrics, decisions: dict | None = None) -> str:
     """Markdown table: one row per learner, each metric's mean over seeds ± its 95 % CI (t) (the values
-    themselves below three seeds)."""
-    header = "| learner | seeds | " + " | ".join(metrics) + " |"
-    lines = [header, "|" + "---|" * (len(metrics) + 2)]
+    themselves below three seeds, unpaired); with `decisions` ({label: Decision}) a last column "Δ vs frozen
+    (paired)": the difference and its verdict ('baseline' on the frozen rows, '—' where no frozen run pairs)."""
+    header = "| learner | seeds | " + " | ".join(metrics) + (" | Δ vs frozen (paired)" if decisions is not None else "")
+    lines = [header + " |", "|" + "---|" * (len(metrics) + 2 + (decisions is not None))]
     for learner, runs in learners.items():
         cells = [_mean_interval([run[0].get(metric, np.nan) for run in runs]) for metric in metrics]
+        if decisions is not None:
+            cells.append(difference_cell(decisions[learner], digits=4) if learner in decisions else
+                         "baseline" if runs[0][0]["learner"] == BASELINE else "—")
         lines.append(f"| {learner} | {len(runs)} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def paired_notes(learners: dict, pairings: dict) -> list:
+    """The report's notes on its paired column: what it holds, and the runs left out for want of a partner; or,
+    with no frozen run, that there is no column."""
+    if not any(runs[0][0]["learner"] == BASELINE for runs in learners.values()):
+        return ["no frozen run here: no paired Δ vs frozen column (run `frozen` on the same seeds beside the "
+                "learners to get one)"]
+    metric = ranked_metric(next(iter(learners.values())))
+    notes = [f"Δ vs frozen (paired): learner − frozen {metric} on the same worlds (runs paired by their run key "
+             f"without the learner), {DIFFERENCE_LABEL} at δ = {DELTA:g}"
+             + (f", Holm over the {len(pairings)} learners" if len(pairings) > 1 else "")
+             + "; the level columns are over seeds, unpaired"]
+    left = [f"{label}: {p.note()}" for label, p in pairings.items() if p.note()]
+    if left:
+        notes.append("left out of the pairing: " + "; ".join(left))
+    return notes
 
 
 def headroom_table(oracles: dict) -> str:
@@ -307,7 +360,9 @@ def write_report(results_dir, metrics=None) -> str:
         chosen = list(metrics or ["accuracy", "macro_precision", "macro_recall", "macro_accuracy", "macro_f1"]
                       + (["recovery"] if switches and "recovery" not in (metrics or []) else []))
         folder = results_dir / scenario
-        table = summary_table(learners, chosen)
+        pairings = frozen_pairings(learners)
+        has_frozen = any(runs[0][0]["learner"] == BASELINE for runs in learners.values())
+        table = summary_table(learners, chosen, frozen_decisions(pairings) if has_frozen else None)
         stand_ins = sorted({f"{s['segment']}: {s['stand_in']}" for runs in learners.values()
                             for run in runs for s in run[0].get("stand_ins", [])})
         notes = [f"switches at frames {switches}; recovery = mean accuracy over the {recovery} frames after each"
@@ -320,6 +375,7 @@ def write_report(results_dir, metrics=None) -> str:
             notes.append("learner specs (also in each run's JSON): " + "; ".join(dict.fromkeys(shortened)))
         notes.append("rows ranked by " + ("recovery" if switches else "accuracy") + "; " + "; ".join(
             f"{m}: {COLUMN_GLOSS[m]}" for m in chosen if m in COLUMN_GLOSS))
+        notes += paired_notes(learners, pairings)
         plots = ["accuracy.png"]
         segments = segment_spans(next(iter(learners.values()))[0][1])
         plot_accuracy(learners, switches, folder / "accuracy.png", colours, segments)
