@@ -8,8 +8,9 @@ import sys
 import warnings
 from importlib import metadata
 
+import learners
 from cqp_env.commands import unknown_options_message
-from cqp_env.commands import (compare, demo, oracle, prepare, report, reproduce, run, sweep, synth, train,
+from cqp_env.commands import (compare, contest, demo, oracle, prepare, report, reproduce, run, sweep, synth, train,
                               train_fcn, tune_learners, tune_loss)
 from cqp_env.sources.spec import KITTI_ROOT_VARIABLE
 from cqp_env.core.workers import raise_interrupt
@@ -22,6 +23,7 @@ COMMANDS = {
     "train-fcn": train_fcn,
     "run": run,
     "sweep": sweep,
+    "contest": contest,
     "report": report,
     "oracle": oracle,
     "reproduce": reproduce,
@@ -75,6 +77,8 @@ def main(argv=None) -> int:
     if getattr(args, "kitti", None):  # --kitti ROOT: for this process and every worker it starts
         os.environ[KITTI_ROOT_VARIABLE] = os.path.abspath(os.path.expanduser(args.kitti))
     try:
+        if getattr(args, "imports", None):  # --import: the user's policies, before any learner spec is checked
+            args.imports = learners.import_policies(args.imports)
         return int(args._run(args) or 0)
     except (ValueError, FileNotFoundError) as error:
         print(f"cqp-env {args.command}: {error}", file=sys.stderr)

@@ -14,11 +14,12 @@ from __future__ import annotations
 from learners import (adadelta, adagrad, adagrad_reset, adam, cocob, drift_reset, frozen,  # noqa: F401
                       partial, rmsprop, sgd, vsgd)
 from learners.protocol import BOOLEAN, Interval, Learner, did_you_mean
+from learners.imports import import_policies, import_policy, source_digest
 from learners.registry import available, make, register
 from learners.spec import parse_spec
 
 __all__ = ["Learner", "Interval", "BOOLEAN", "register", "make", "make_from_spec", "check_spec", "parse_spec",
-           "available", "did_you_mean"]
+           "available", "did_you_mean", "import_policy", "import_policies", "source_digest"]
 
 
 def make_from_spec(spec: str) -> Learner:

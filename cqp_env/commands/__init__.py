@@ -35,6 +35,14 @@ def add_learners_option(parser, help="learner specs; default: the scenario's lea
     add_repeatable_option(parser, "learner", "learners", help, metavar="NAME[:k=v,...]")
 
 
+def add_import_option(parser):
+    """`--import MODULE_OR_PATH` (repeatable) into args.imports: a user's policy module, imported by the command
+    (cli.main) and by every worker process before it builds a learner."""
+    parser.add_argument("--import", dest="imports", action="append", default=[], metavar="MODULE_OR_PATH",
+                        help="a module or .py file that registers learners (@learners.register), loaded here and in "
+                             "every worker; repeatable")
+
+
 def add_seeds_option(parser, help="run seeds; default: the scenario's seeds"):
     """`--seeds 0 1` / `--seed 0` (repeatable) into args.seeds."""
     add_repeatable_option(parser, "seed", "seeds", help, type=int, metavar="K")
@@ -69,6 +77,14 @@ def unknown_options_message(command: str, parser, extra) -> str:
     return "; ".join(words) + f"; see cqp-env {command} --help"
 
 
+def add_backend_options(parser):
+    """`--backend local|ray`, `--workers N` and `--address ADDR`: where a command's runs go."""
+    parser.add_argument("--backend", choices=("local", "ray"), default="local",
+                        help="local: a process pool on this machine (default); ray: a Ray cluster (pip install '.[ray]')")
+    parser.add_argument("--workers", type=int, default=2, help="processes (local) or CPUs (ray); default 2")
+    parser.add_argument("--address", help="Ray cluster address (default: start a local Ray)")
+
+
 def add_cache_option(parser, out="OUT"):
     """`--cache DIR`, with the one default every command has (cqp_env.runs.runner.frames_cache)."""
     parser.add_argument("--cache", metavar="DIR", help=f"folder for prepared frames (default: $CQP_ENV_CACHE, else "
@@ -82,12 +98,12 @@ def add_kitti_option(parser):
                              "(default: $CQP_ENV_KITTI, else data/kitti/ under the working directory)")
 
 
-def add_worlds_option(parser):
+def add_worlds_option(parser, default="the scenario's"):
     """`--worlds RANGE`: run on other worlds than the scenario's `worlds:`."""
     parser.add_argument("--worlds", metavar="RANGE",
                         choices=WORLDS, help="fixed (each segment's own seed) or a range of world seeds: training, calibration "
                              "or evaluation (run seed k gives segment i the seed base + 10·k + i); "
-                             "default: the scenario's")
+                             f"default: {default}")
 
 
 def scenario_for_run(scenario, seed: int, worlds, out) -> Scenario:

@@ -1,7 +1,7 @@
 """`cqp-env run SCENARIO`: each learner over the scenario (per-frame CSV + JSON summary per learner and seed)."""
 from __future__ import annotations
 
-from cqp_env.commands import (add_cache_option, add_kitti_option, add_learners_option, add_seeds_option, add_worlds_option, check_runs,
+from cqp_env.commands import (add_cache_option, add_kitti_option, add_import_option, add_learners_option, add_seeds_option, add_worlds_option, check_runs,
                               parse_overrides, scenario_for_run)
 from cqp_env.runs.runner import RunTask, run_one
 
@@ -11,6 +11,7 @@ HELP = "run learners over a scenario; results (CSV per frame, JSON summary) are 
 def configure(parser):
     parser.add_argument("scenario", help="scenario YAML file")
     add_learners_option(parser)
+    add_import_option(parser)
     add_seeds_option(parser)
     parser.add_argument("--out", required=True, help="results folder")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import shlex
 import sys
 
-from cqp_env.commands import add_learners_option
+from cqp_env.commands import add_import_option, add_learners_option
 from cqp_env.commands.tune_loss import add_search_options, search_cache, seed_range, training_scenarios
 from cqp_env.runs.tune_learners import tune_learners
 
@@ -18,6 +18,7 @@ def configure(parser):
     parser.add_argument("--loss", action="append", required=True, metavar="LOSS",
                         help="loss to tune under (repeatable): thesis, thesis-per-step, tuned or a loss file")
     add_learners_option(parser, "learners to tune; default: every learner with a rate")
+    add_import_option(parser)
     parser.add_argument("--out", required=True, metavar="DIR",
                         help="folder of the searches (DIR/<loss>/<learner>.yaml and journals) and DIR/learners.yaml")
     parser.add_argument("--trials", type=int, default=12, help="finished trials per search (default 12)")

@@ -5,7 +5,7 @@ What it covers: the scenario's content (segments, their sources as resolved for 
 drive or its stand-in, the simulated profile's knobs or the prepared folder's manifest — world seeds,
 blends and knobs, recovery frames, metrics), the env options after overrides with the loss they resolve
 to, the perception models and settings (for frame segments), the learner with all its hyperparameters,
-and the run seed. The scenario's name, description, learner list and seed list are not in it: they
+and the run seed, and for a user's policy the digest of its source file. The scenario's name, description, learner list and seed list are not in it: they
 choose runs, not what a run computes.
 """
 from __future__ import annotations
@@ -15,6 +15,7 @@ import hashlib
 import json
 from pathlib import Path
 
+import learners
 from cqp_env.perception.cache import load_prepared, source_model_set
 from cqp_env.perception.pipeline import PIPELINE_VERSION, PerceptionSettings, model_paths, models_digest
 from cqp_env.online.scenario_frames import source_keys
@@ -40,6 +41,9 @@ def run_key(env, learner, seed: int) -> dict:
         "learner": repr(learner),
         "seed": int(seed),
     }
+    source = learners.source_digest(learner)
+    if source is not None:  # a user's policy (`--import`): an edited file is a new run
+        fields["learner_source"] = source
     if any(segment.kind != "problems" for segment in scenario.segments):
         models = " ".join(models_digest(model_paths(model_set=name)) for name in source_model_sets(keys))
         fields["perception"] = {"models": models, "settings": PerceptionSettings().hash, "pipeline": PIPELINE_VERSION}

@@ -52,6 +52,7 @@ class RunTask:
     out_dir: str
     env_options: tuple = ()  # (key, value) overrides of the scenario's env options
     name: str = ""         # the scenario's name (read from its file when not given)
+    imports: tuple = ()    # policy modules or files (`--import`) a worker imports before it builds the learner
 
     def __post_init__(self):
         if not self.name:
@@ -234,16 +235,17 @@ def _jsonable(mapping: dict) -> dict:
 
 
 # ---------------------------------------------------------------------------------- sweeps
-def sweep_tasks(scenarios, learner_specs, seeds, out_dir, env_options=None) -> list:
+def sweep_tasks(scenarios, learner_specs, seeds, out_dir, env_options=None, imports=()) -> list:
     """The cross product scenarios × learners × seeds (learners/seeds default to each scenario's own); each
-    scenario a Scenario or a file read here, once, and carried by its tasks."""
+    scenario a Scenario or a file read here, once, and carried by its tasks, with the policy modules (`imports`)
+    a worker needs."""
     tasks = []
     options = tuple(sorted((env_options or {}).items()))
     for source in scenarios:
         scenario = load_scenario(source)
         for learner in learner_specs or scenario.learners:
             for seed in seeds if seeds is not None else scenario.seeds:
-                tasks.append(RunTask(scenario, learner, int(seed), str(out_dir), options, scenario.name))
+                tasks.append(RunTask(scenario, learner, int(seed), str(out_dir), options, scenario.name, tuple(imports)))
     return tasks
 
 
@@ -253,12 +255,26 @@ def prepare_scenarios(scenarios, out_dir, cache_dir=None):
         ScenarioFrames(load_scenario(path), cache_dir=frames_cache(out_dir, cache_dir)).prepare()
 
 
+def prepare_tasks(tasks, progress=True):
+    """Prepare every world the tasks' frame segments read, once each, in this process: a pool worker may not start
+    the preparation's own process pool, and two workers would otherwise prepare the same world twice."""
+    done = set()
+    for task in tasks:
+        scenario = load_scenario(task.scenario)
+        key = (str(frames_cache(task.out_dir)), scenario.name, task.seed if scenario.worlds != "fixed" else None)
+        if key in done or all(segment.kind == "problems" for segment in scenario.segments):
+            continue
+        ScenarioFrames(scenario, cache_dir=frames_cache(task.out_dir), run_seed=task.seed).prepare()
+        done.add(key)
+
+
 def _run_task(task: RunTask) -> str:
     """Worker entry point: one thread for torch, BLAS and OpenMP per process (the pool is the parallelism,
     and the same thread count everywhere keeps floating-point sums, hence results, identical)."""
     import torch
 
     torch.set_num_threads(1)
+    learners.import_policies(task.imports)
     with threadpool_limits(limits=1), warnings.catch_warnings():
         warnings.simplefilter("ignore", StandInWarning)  # the main process has told the user (run_key resolves sources)
         run_one(task.scenario, task.learner, task.seed, task.out_dir, dict(task.env_options), progress=False)
@@ -274,6 +290,8 @@ def sweep(tasks, backend: str = "local", workers: int = 2, address: str | None =
     if int(workers) < 1:
         raise ValueError(f"workers must be ≥ 1, got {workers!r}")
     todo = [t for t in tasks if not is_finished(t)]
+    if backend == "local" and workers > 1:
+        prepare_tasks(todo, progress)
     with tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc=desc, unit="run", disable=not progress) as bar:
         if backend == "ray":
             _sweep_ray(todo, workers, address, bar)

@@ -51,7 +51,7 @@ from cqp_env.scenarios.reader import Reader, read_marked
 from cqp_env.sources.spec import KINDS, SourceSpec, SourceSpecError
 
 __all__ = ["DEFAULT_LEARNERS", "ENV_CHOICES", "RANGE_RUN_SEEDS", "RANGE_SEGMENTS", "SHIPPED_DIR", "WORLDS",
-           "WORLD_RANGES", "EnvOptionError", "EnvOptions", "Scenario", "ScenarioError", "Segment", "derived_mapping",
+           "WORLD_RANGES", "EnvOptionError", "EnvOptions", "Scenario", "ScenarioError", "Segment", "cut_mapping", "derived_mapping",
            "fixed_worlds", "knob_defaults", "load_scenario", "range_world_seed", "scenario_path"]
 
 SEGMENT_KEYS = {"name", "source", "stand_in", "problems", "frames", "seed", "join"}
@@ -110,6 +110,27 @@ def derived_mapping(scenario, **changes) -> dict:
         data["env"]["loss"] = scenario.env.loss  # a loss file's path made absolute, like the sources'
     data.update(changes)
     return data
+
+
+def cut_mapping(scenario, frames=None, recovery_frames=None, **changes) -> dict:
+    """`derived_mapping` with every segment cut to its first `frames` frames (None: its own), a gradual join to at
+    most half of its segment and recovery over at most `recovery_frames` and the shortest segment — a shorter
+    variant of a scenario (Chapter 4's configurations, `cqp-env contest --frames`)."""
+    mapping = derived_mapping(scenario, **changes)
+    for raw in mapping["segments"]:
+        if frames is not None:
+            span = raw["frames"]
+            raw["frames"] = [span[0], min(span[1], span[0] + int(frames))] if isinstance(span, list) \
+                else min(int(span), int(frames))
+        length = raw["frames"][1] - raw["frames"][0] if isinstance(raw["frames"], list) else int(raw["frames"])
+        join = raw.get("join")
+        if isinstance(join, dict) and "gradual" in join:
+            join["gradual"] = max(1, min(int(join["gradual"]), length // 2))
+    shortest = min(s["frames"][1] - s["frames"][0] if isinstance(s["frames"], list) else int(s["frames"])
+                   for s in mapping["segments"])
+    recovery = int(mapping.get("recovery_frames", 50)) if recovery_frames is None else int(recovery_frames)
+    mapping["recovery_frames"] = max(1, min(recovery, shortest))
+    return mapping
 
 
 def fixed_worlds(scenario, run_seed: int, worlds: str | None = None, path=None) -> Scenario:

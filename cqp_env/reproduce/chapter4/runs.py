@@ -18,7 +18,7 @@ from threadpoolctl import threadpool_limits
 from tqdm.auto import tqdm
 
 from cqp_env.runs.runner import RunTask, read_csv
-from cqp_env.scenarios import Scenario, derived_mapping, load_scenario
+from cqp_env.scenarios import Scenario, cut_mapping, load_scenario
 from cqp_env.core.storage import write_text_atomic
 from cqp_env.online.scenario_frames import StandInWarning
 from cqp_env.online.scenario_frames import ScenarioFrames, results_cache_dir
@@ -34,19 +34,12 @@ def cut_scenario(path, folder, frames=None, recovery_frames=None) -> Scenario:
     (its loss, profiles and learners resolved with the file); `folder`/<name>.yaml is written as its record,
     which nothing reads back."""
     scenario = load_scenario(path)
-    mapping = derived_mapping(scenario, worlds=WORLDS)
+    mapping = cut_mapping(scenario, frames, recovery_frames, worlds=WORLDS)
     segments = []
     for segment, raw in zip(scenario.segments, mapping["segments"]):
-        if frames is not None:
-            raw["frames"] = min(int(raw["frames"]), int(frames))
-        stop = segment.start + int(raw["frames"])
         join = raw.get("join")
-        if isinstance(join, dict) and "gradual" in join:
-            join["gradual"] = max(1, min(int(join["gradual"]), int(raw["frames"]) // 2))
-        segments.append(replace(segment, stop=stop, blend=int(join["gradual"]) if segment.blend else 0))
-    shortest = min(int(s["frames"]) for s in mapping["segments"])
-    recovery = int(mapping.get("recovery_frames", 50)) if recovery_frames is None else int(recovery_frames)
-    mapping["recovery_frames"] = max(1, min(recovery, shortest))
+        segments.append(replace(segment, stop=segment.start + int(raw["frames"]),
+                                blend=int(join["gradual"]) if segment.blend else 0))
     record = write_text_atomic(Path(folder) / f"{mapping['name']}.yaml", yaml.safe_dump(mapping, sort_keys=False))
     return replace(scenario, segments=tuple(segments), recovery_frames=mapping["recovery_frames"], worlds=WORLDS,
                    document=mapping, path=Path(record))
