@@ -57,8 +57,8 @@ def scores(confusion) -> dict:
 
 
 def f1_thesis(macro_precision: float, macro_recall: float) -> float:
-    """Table 3.2's "F1 Score": 2·P̄·R̄/(P̄ + R̄) of the macro precision and recall (DESIGN "Metrics"; every printed
-    row equals it, not the mean of per-class F1s); NaN when either is undefined or both are 0."""
+    """Table 3.2's "F1 Score": 2·P̄·R̄/(P̄ + R̄) of the macro precision and recall (docs/design.md "The two F1s";
+    every printed row equals it, not the mean of per-class F1s); NaN when either is undefined or both are 0."""
     p, r = float(macro_precision), float(macro_recall)
     return 2 * p * r / (p + r) if np.isfinite(p) and np.isfinite(r) and p + r > 0 else float("nan")
 

@@ -19,7 +19,7 @@ from cqp_env.sources.kitti.files import KittiFormatError, decode_png, files_dige
 
 CLASS_COLOURS_FILE = "class_colors.txt"
 # palette class name -> class id (UNLABELLED: not scored): the CamVid-style names of the Zagreb KITTI labels
-# (DESIGN's mapping: pedestrian, cyclist → pedestrian_cyclist; road, sidewalk → ground; building, fence →
+# (docs/kitti_real.md "Labelled-image folders": pedestrian, cyclist → pedestrian_cyclist; road, sidewalk → ground; building, fence →
 # building; pole, sign → unknown) and this project's own names
 PALETTE_CLASSES = {
     "sky": SKY, "building": BUILDING, "road": GROUND, "sidewalk": GROUND, "fence": BUILDING,

@@ -43,7 +43,7 @@ def read_timestamps(path, day: datetime) -> np.ndarray:
 
 
 DRIVE_NAME = re.compile(r"^(?P<date>\d{4}_\d{2}_\d{2})_drive_(?P<drive>.+)_sync$")
-# left in a drive folder by `cqp-env synth`: the frames are simulated (DESIGN: models are chosen by provenance)
+# left in a drive folder by `cqp-env synth`: the frames are simulated (models are chosen by provenance: docs/design.md "Models and provenance")
 SIMULATED_MARKER = "simulated-by-cqp-env.txt"
 
 
