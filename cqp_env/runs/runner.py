@@ -261,7 +261,7 @@ def prepare_tasks(tasks, progress=True):
     done = set()
     for task in tasks:
         scenario = load_scenario(task.scenario)
-        key = (str(frames_cache(task.out_dir)), scenario.name, task.seed if scenario.worlds != "fixed" else None)
+        key = (str(frames_cache(task.out_dir)), scenario.name, scenario.world_seeds(task.seed))
         if key in done or all(segment.kind == "problems" for segment in scenario.segments):
             continue
         ScenarioFrames(scenario, cache_dir=frames_cache(task.out_dir), run_seed=task.seed).prepare()
