@@ -78,7 +78,7 @@ def test_reproduce_cells_and_the_leaderboard():
     board = {"sc": {"headroom": (0.1, 0.02), "headroom_per_seed": VALUES[:2], "losses": {"thesis": {"adagrad": entry}},
                     "verdict": {"thesis": "."}}}
     text = leaderboard_markdown(board, "about")
-    assert "every cell mean ± 95 % CI (t), n = 5 worlds" in text
+    assert "every level mean ± 95 % CI (t), n = 5 worlds, unpaired" in text
     assert "oracle headroom after the switch 0.610, 0.720;" in text
     assert f"| adagrad | {t_cell(VALUES)} | {t_cell(VALUES)} | {t_cell(VALUES)} |" in text
 

@@ -171,5 +171,5 @@ def test_difference_cells_and_the_count_of_decided_verdicts():
     assert difference_cell(decide([], delta=0.01)) == "—"
     assert difference_cell(decide([3e7, 4e7, 5e7], delta=0.01)).startswith("+4.00e+07 (")
     undecided = decide([0.05, -0.04, 0.03, -0.06], delta=0.01)
-    assert decided_count([better, undecided, better]) == "2 of 3 decided (2 better)"
-    assert decided_count([undecided]) == "0 of 1 decided"
+    assert decided_count(d.verdict for d in (better, undecided, better)) == "2 of 3 decided (2 better)"
+    assert decided_count([undecided.verdict]) == "0 of 1 decided"

@@ -132,14 +132,18 @@ def test_tables_print_the_values_below_three_worlds_and_the_t_interval_from_thre
     assert cells[3] == _printed([s["macro_f1"] for s in fixed]) + " (0.846)"
     assert cells[4].rstrip(" |") == _printed([s["accuracy"] for s in fixed])
     gain = _row(table, "| 0093 | thesis | online − fixed (paired) |")
-    assert gain[3] == _printed([b["macro_f1"] - a["macro_f1"] for a, b in zip(fixed, online)], signed=True) + " (+0.023)"
+    verdict = json.loads((out / "chapter4" / "table_4_2.json").read_text())["drives"]["0093"]["losses"]["thesis"][
+        "gain"]["f1"]["verdict"]
+    assert gain[3] == (_printed([b["macro_f1"] - a["macro_f1"] for a, b in zip(fixed, online)], signed=True)
+                       + f" {verdict} (+0.023)")
+    assert "Paired cells (differences over the same worlds" in table and " decided" in table
     switch = {r: _runs(out, "tiny_switch", learner_slug(spec), "thesis", seeds)[0]
               for r, spec in chapter4.role_learners("thesis").items()}
     recovery = _row((out / "chapter4" / "figure_4_9.md").read_text(), "| thesis |")
     assert recovery[:3] == [_printed([s["recovery"] for s in switch[r]]) for r in ("fixed", "partial", "online")]
     assert label in (out / "chapter4" / "figure_4_9.md").read_text()
     board = (out / "leaderboard.md").read_text()
-    assert f"every cell {label}" in board
+    assert f"every level {label}, unpaired" in board
     sgd = _runs(out, "tiny_switch", learner_slug(TUNED_SGD), "thesis", seeds)[0]
     assert _row(board, "| sgd |")[0] == _printed([s["recovery"] for s in sgd])
 
@@ -217,6 +221,35 @@ def test_relative_accuracy_and_regret_recomputed(reproduced):
             per_frame = [a for s in oracle["segments"] for a in s["frame_accuracy"]["oracle"]]
             regrets.append(sum(per_frame[int(r["frame"])] - float(r["accuracy"]) for r in frames))
         assert board["scenarios"]["tiny_switch"]["losses"][loss]["sgd"]["regret"] == pytest.approx(np.mean(regrets))
+
+
+def test_leaderboard_pairs_every_learner_with_frozen_by_run_key(reproduced):
+    out, _ = reproduced
+    board = json.loads((out / "leaderboard.json").read_text())["scenarios"]["tiny_switch"]
+    frozen, _ = _runs(out, "tiny_switch", "frozen", "thesis")
+    sgd, _ = _runs(out, "tiny_switch", learner_slug(TUNED_SGD), "thesis")
+    entry = board["losses"]["thesis"]["sgd"]["recovery_vs_frozen"]
+    assert entry["per_seed"] == pytest.approx([b["recovery"] - a["recovery"] for a, b in zip(frozen, sgd)])
+    assert entry["run_seeds"] == [0, 1] and entry["verdict"] in ("better", "worse", "equivalent", "undecided")
+    assert "Holm over 2" in entry["adjustment"] and "recovery_vs_frozen" not in board["losses"]["thesis"]["frozen"]
+    assert board["decided"]["thesis"].endswith(tuple(["decided"] + [f"{v})" for v in ("better", "worse", "equivalent")]))
+    assert "against the frozen Θ (recovery, paired by world" in board["verdict"]["thesis"]
+    text = (out / "leaderboard.md").read_text()
+    assert "Δ recovery vs frozen (paired) (thesis)" in text and "| baseline |" in text
+    assert f"{entry['verdict']} |" in _row(text, "| sgd |")[3] + " |"
+
+
+def test_paired_differences_follow_run_keys_not_positions(reproduced):
+    from cqp_env.reproduce.chapter4.items import paired
+
+    out, _ = reproduced
+    summaries = {name: _runs(out, "tiny_drive", name, "thesis")[0] for name in ("frozen", "adagrad-reset")}
+    runs = {name: [(s, None) for s in found] for name, found in summaries.items()}
+    forward = paired(runs["frozen"], runs["adagrad-reset"], "accuracy")
+    shuffled = paired(runs["frozen"][::-1], runs["adagrad-reset"], "accuracy")
+    assert shuffled["per_seed"] == forward["per_seed"] and forward["run_seeds"] == [0, 1]
+    left = paired(runs["frozen"][:1], runs["adagrad-reset"], "accuracy")
+    assert left["n"] == 1 and left["left_out"] == "1 run of the learner without a partner left out"
 
 
 def test_winner_sentence_names_the_winner_margin_and_headroom():

@@ -278,9 +278,10 @@ def difference_cell(decision: Decision, digits: int = 3) -> str:
     return f"{mean} ({low} to {high}) {decision.verdict}"
 
 
-def decided_count(decisions) -> str:
-    """How many of some verdicts are decided, and which way: '3 of 10 decided (2 better, 1 worse)'."""
-    verdicts = [d.verdict for d in decisions]
+def decided_count(verdicts) -> str:
+    """How many of some verdicts (strings, `Decision.verdict`) are decided, and which way: '3 of 10 decided
+    (2 better, 1 worse)'."""
+    verdicts = list(verdicts)
     ways = [f"{verdicts.count(v)} {v}" for v in VERDICTS[:3] if v in verdicts]
     decided = len(verdicts) - verdicts.count("undecided")
     return f"{decided} of {len(verdicts)} decided" + (f" ({', '.join(ways)})" if ways else "")

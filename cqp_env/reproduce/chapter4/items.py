@@ -1,9 +1,9 @@
 """Chapter 4's tables and figure data from finished runs: each item as a JSON-ready dict, means and Student-t
-95 % intervals over run seeds (one evaluation world each), paired differences per world, and one sentence
-on agreement with the thesis.
+95 % intervals over run seeds (one evaluation world each, unpaired), differences of two learners paired by
+run key with their verdict (reproduce.cells.paired_runs, core.paired.decide at δ = 0.01), and one sentence on
+agreement with the thesis.
 
-`runs` below are lists of (summary, per-frame columns) in run-seed order (chapter4_runs.read_runs), so
-index k of two lists is the same world.
+`runs` below are lists of (summary, per-frame columns) in run-seed order (chapter4_runs.read_runs).
 """
 from __future__ import annotations
 
@@ -12,7 +12,9 @@ import numpy as np
 from cqp_env.core.classes import N_CLASSES
 from cqp_env.core.metrics import interval_label
 from cqp_env.oracle import oracle_frame_accuracy
-from cqp_env.reproduce.cells import MACRO, TABLE_CLASSES, cell, interval_entry, plain
+from cqp_env.core.paired import decided_count
+from cqp_env.reproduce.cells import (MACRO, TABLE_CLASSES, cell, difference_entry, interval_entry, paired_runs,
+                                     plain)
 from cqp_env.reproduce.chapter4.thesis import TABLE_4_2, TABLE_4_3
 from cqp_env.runs.plot_style import segment_spans
 
@@ -32,13 +34,12 @@ def row(runs, keys: dict) -> dict:
 
 
 def paired(a_runs, b_runs, key: str, column: bool = False) -> dict:
-    """Mean and interval over worlds of b − a for summary `key` (or, with `column`, its mean over frames)."""
+    """b − a for summary `key` (or, with `column`, its mean over frames), paired by run key: mean and interval
+    over worlds, the per-world differences and the verdict (cells.difference_entry)."""
     def value(run):
         return float(np.nanmean(run[1][key])) if column else float(run[0].get(key, np.nan))
 
-    differences = [value(b) - value(a) for a, b in zip(a_runs, b_runs)]
-    mean, half = interval_entry(differences)
-    return {"difference": mean, "interval": half, "per_seed": plain(differences)}
+    return difference_entry(paired_runs(a_runs, b_runs, value))
 
 
 def oracle_row(oracles, segment: int | None = None) -> dict:
@@ -100,16 +101,19 @@ def agreement_4_2(drives: dict, losses) -> str:
     words, agree = [], True
     for loss in losses:
         gains = {d: e["losses"][loss]["gain"]["f1"] for d, e in drives.items()}
-        ahead = [d for d, g in gains.items() if g["difference"] is not None and g["difference"] - g["interval"] > 0]
-        behind = [d for d, g in gains.items() if g["difference"] is not None and g["difference"] + g["interval"] < 0]
-        agree = agree and len(ahead) == len(gains)
-        cells = ", ".join(f"{d} {_points(g['difference'])}" for d, g in gains.items())
-        words.append(f"under the {loss} loss online − fixed F1 is {cells} points (ahead beyond the interval on "
-                     f"{len(ahead)} of {len(gains)} drives, behind on {len(behind)})")
+        agree = agree and all(g["verdict"] == "better" for g in gains.values())
+        cells = ", ".join(f"{d} {_points(g['difference'])} ({g['verdict']})" for d, g in gains.items())
+        words.append(f"under the {loss} loss online − fixed F1 (paired by world, δ = 1 point) is {cells} points, "
+                     + cells_decided(gains.values()))
     thesis = [TABLE_4_2[d]["f1"][1] - TABLE_4_2[d]["f1"][0] for d in drives if d in TABLE_4_2]
     span = f"{_points(min(thesis))} to {_points(max(thesis))}" if thesis else "n/a"
     return (f"The thesis's online CQP gained {span} F1 points on every drive; here " + "; ".join(words) + ". "
             + ("This agrees with the thesis." if agree else "This does not reproduce the thesis's consistent gain."))
+
+
+def cells_decided(entries) -> str:
+    """'3 of 8 decided (2 better, 1 worse)' over some difference entries (cells.difference_entry)."""
+    return decided_count(e["verdict"] for e in entries)
 
 
 def _points(value) -> str:
@@ -133,10 +137,12 @@ def agreement_4_3(classes: dict, losses) -> str:
     """Table 4.3's sentence: on how many classes online raises F1, against the thesis's six of six."""
     words = []
     for loss in losses:
-        gains = {n: e["losses"][loss]["gain"]["f1"]["difference"] for n, e in classes.items()}
-        up = [n for n, g in gains.items() if g is not None and g > 0]
+        gains = {n: e["losses"][loss]["gain"]["f1"] for n, e in classes.items()}
+        up = [n for n, g in gains.items() if g["difference"] is not None and g["difference"] > 0]
+        better = [n for n, g in gains.items() if g["verdict"] == "better"]
         words.append(f"under the {loss} loss online raises the mean F1 of {len(up)} of {len(gains)} classes "
-                     f"({', '.join(up) or 'none'})")
+                     f"({', '.join(up) or 'none'}), paired by world {cells_decided(gains.values())}"
+                     + (f": better on {', '.join(better)}" if better else ""))
     thesis_up = sum(v["f1"][1] > v["f1"][0] for v in TABLE_4_3.values())
     return f"The thesis's online CQP raised F1 on {thesis_up} of {len(TABLE_4_3)} classes of drive_0093; here " + \
         "; ".join(words) + "."
@@ -158,7 +164,7 @@ def figure_4_2(losses_runs: dict, oracles) -> dict:
         gap, gain = entry["gap"]["online"], entry["online_gain"]
         words.append(f"under the {loss} loss, referenced − unreferenced accuracy (online) is "
                      f"{_points_cell(gap['per_seed'])} and online − fixed "
-                     f"accuracy is {_points_cell(gain['accuracy']['per_seed'])} "
+                     f"accuracy is {_points_cell(gain['accuracy']['per_seed'])} ({gain['accuracy']['verdict']}) "
                      f"overall, {_points(gain['accuracy_unreferenced']['difference'])} on unreferenced superpixels")
     data["agreement"] = ("The thesis finds referenced superpixels a little more accurate than the rest and online "
                          "above fixed on both; here " + "; ".join(words) + ".")
@@ -279,7 +285,8 @@ def figure_4_9(losses_runs: dict, oracles, switch: int, length: int) -> dict:
     for loss, entry in data["losses"].items():
         d = entry["differences"]
         words.append(f"under the {loss} loss online − fixed recovery is {_points_cell(d['online-fixed']['per_seed'])} "
-                     f"and online − partial {_points_cell(d['online-partial']['per_seed'])}")
+                     f"({d['online-fixed']['verdict']}) and online − partial "
+                     f"{_points_cell(d['online-partial']['per_seed'])} ({d['online-partial']['verdict']})")
     data["agreement"] = ("The thesis finds online > partial > fixed after the switch; here " + "; ".join(words)
                          + f"; the oracle's fixed Θ reaches {_num(data['oracle']['recovery'][0])}.")
     return data

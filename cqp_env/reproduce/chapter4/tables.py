@@ -1,13 +1,21 @@
 """Chapter 4's items as Markdown: ours over worlds from the per-world values as `format_interval` prints them
-(mean ± 95 % CI (t), the values themselves below three worlds), the thesis's value in brackets, the oracle row,
-and each item's sentence on agreement."""
+(mean ± 95 % CI (t), the values themselves below three worlds; levels unpaired, differences paired by world
+with their verdict), the thesis's value in brackets, the oracle row, and each item's sentence on agreement."""
 from __future__ import annotations
 
-from cqp_env.reproduce.cells import MACRO, cell
+from cqp_env.reproduce.cells import DELTA, MACRO, cell
+from cqp_env.reproduce.chapter4.items import cells_decided
 
 
 def _gain(entry) -> str:
-    return cell(entry["per_seed"], signed=True)
+    """A paired difference's cell: its per-world differences as `cell` prints them, then its verdict."""
+    return " ".join(filter(None, (cell(entry["per_seed"], signed=True), entry.get("verdict"))))
+
+
+def decided_line(entries) -> str:
+    """The line under a table of paired cells: how many are decided, at which δ."""
+    return (f"Paired cells (differences over the same worlds, 95 % CI (t), δ = {DELTA:g}, each cell its own "
+            f"comparison): {cells_decided(entries)}.")
 
 
 def table_4_2_markdown(table: dict, about: str) -> str:
@@ -28,7 +36,8 @@ def table_4_2_markdown(table: dict, about: str) -> str:
         o = entry["oracle"]["per_seed"]
         lines.append(f"| {drive} | — | oracle Θ (hindsight) | — | — | — | {cell(o['oracle_macro_f1'])} "
                      f"| {cell(o['oracle_accuracy'])} |")
-    return "\n".join(lines + ["", table["agreement"]])
+    gains = [g for entry in table["drives"].values() for rows in entry["losses"].values() for g in rows["gain"].values()]
+    return "\n".join(lines + ["", decided_line(gains), "", table["agreement"]])
 
 
 def table_4_3_markdown(table: dict, about: str) -> str:
@@ -59,7 +68,8 @@ def figure_4_9_markdown(data: dict) -> str:
         lines.append(f"| {loss} | " + " | ".join(cell(r[n]["per_seed"]["recovery"]) for n in ("fixed", "partial", "online"))
                      + f" | {_gain(d['online-fixed'])} | {_gain(d['online-partial'])} |")
     lines.append(f"| oracle Θ (hindsight) | {cell(data['oracle']['recovery_per_seed'])} | | | | |")
-    return "\n".join(lines)
+    shown = [e["differences"][k] for e in data["losses"].values() for k in ("online-fixed", "online-partial")]
+    return "\n".join(lines + ["", decided_line(shown)])
 
 
 def figure_4_10_markdown(data: dict) -> str:
