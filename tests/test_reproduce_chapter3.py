@@ -17,7 +17,7 @@ from cqp_env.reproduce.chapter3.figures import cqp_trace
 from cqp_env.reproduce.chapter3.grid import best_weight
 from cqp_env.reproduce.chapter3.inference import TABLE_METHODS, pooled_confusion, theta_for
 from cqp_env.reproduce.chapter3.summary import macro_row
-from cqp_env.reproduce.chapter3.tables import paired_differences
+from cqp_env.reproduce.chapter3.tables import paired_differences, verdict
 from cqp_env.reproduce.chapter3.worlds import World, plda_problem
 
 
@@ -70,6 +70,11 @@ def test_paired_differences_are_per_seed_differences():
     difference = paired_differences(rows)["cqp-hop"]
     assert difference["f1_difference"] == pytest.approx(0.1)
     assert difference["f1_difference_interval"] == pytest.approx(student_interval([0.1, 0.2, 0.0])[1])
+    assert difference["verdict"] == "undecided" and difference["n"] == 3
+    rows["cqp"] = {"per_seed": {"f1": [0.61, 0.72, 0.81]}}
+    assert paired_differences(rows)["cqp-qp"]["verdict"] == "better"
+    sentence = verdict(paired_differences(rows))
+    assert sentence.startswith("CQP against HOP in F1 (+0.113 ± 0.") and "; mean ± 95 % CI (t), n = 3 worlds, paired): better;" in sentence
 
 
 def test_cqp_trace_ends_where_the_solver_stops():
@@ -158,7 +163,7 @@ def test_two_worlds_print_both_values_and_three_the_t_interval(tiny_run, three_w
             label = "values, n = 2 worlds"
         table = (out / "chapter3" / "table_3_2.md").read_text()
         assert _cqp_row(table)[3] == f1  # F1 (macro): the thesis prints none beside it
-        assert f"the unaries in F1 ({gain}; {label})" in table
+        assert f"the unaries in F1 ({gain}; {label}, paired): " in table
         energy = (out / "chapter3" / "energy_domination.md").read_text()
         assert f"| methods | 1 | {f1} |" in energy and label in energy
         per_class = (out / "chapter3" / "table_3_3.md").read_text()

@@ -4,8 +4,9 @@ from __future__ import annotations
 import numpy as np
 
 from cqp_env.core.metrics import interval_label
+from cqp_env.core.paired import decide
 from cqp_env.reproduce.chapter3.inference import TABLE_METHODS
-from cqp_env.reproduce.cells import MACRO, TABLE_CLASSES, cell, interval_entry, plain
+from cqp_env.reproduce.cells import DELTA, MACRO, TABLE_CLASSES, cell, interval_entry, plain
 from cqp_env.reproduce.chapter3.thesis import METHOD_NAMES, TABLE_3_2, TABLE_3_3, TABLE_3_3_ORDER
 
 COMPARED = (("cqp", "hop"), ("cqp", "qp"), ("cqp", "unary"))
@@ -19,31 +20,32 @@ def share(value, form: str = ".0%") -> str:
 
 
 def paired_differences(rows: dict) -> dict:
-    """'cqp-hop' etc.: the per-seed F1 differences (seeds where both are defined), their mean and Student-t 95 %
-    interval over run seeds."""
+    """'cqp-hop' etc.: the per-seed F1 differences (every row is built over the same seeds, or frames, in one
+    order; those where both are defined), their mean and Student-t 95 % interval, and `decide`'s verdict at
+    δ = 0.01 F1 with its fields (verdict, low, high, n, wilcoxon_p, worlds_needed, …)."""
     result = {}
     for a, b in COMPARED:
         differences = [x - y for x, y in zip(rows[a]["per_seed"]["f1"], rows[b]["per_seed"]["f1"])
                        if x is not None and y is not None]
         mean, half = interval_entry(differences)
         result[f"{a}-{b}"] = {"f1_difference": mean, "f1_difference_interval": half,
-                              "f1_difference_per_seed": plain(differences)}
+                              "f1_difference_per_seed": plain(differences),
+                              **decide(differences, delta=DELTA).as_dict()}
     return result
 
 
 def verdict(differences: dict, unit: str = "worlds") -> str:
-    """One sentence per comparison: ahead, behind or within the 95 % t interval, the differences over `unit`
-    (worlds, or frames) printed as `format_interval` prints them (the values themselves below three)."""
+    """One sentence per comparison: the paired F1 differences over `unit` (worlds, or frames) as `format_interval`
+    prints them (the values themselves below three), then the verdict of `core.paired.decide` (better, worse,
+    equivalent within δ = 0.01 F1, undecided)."""
     words = []
     for key, value in differences.items():
         a, b = key.split("-")
-        mean, half = value["f1_difference"], value["f1_difference_interval"]
-        if mean is None:
+        if value["f1_difference"] is None:
             continue
         values = value["f1_difference_per_seed"]
-        state = "beats" if mean - half > 0 else "is behind" if mean + half < 0 else "is level with"
-        words.append(f"{a.upper()} {state} {b.upper() if b != 'unary' else 'the unaries'} in F1 "
-                     f"({cell(values, signed=True)}; {interval_label(len(values))} {unit})")
+        words.append(f"{a.upper()} against {b.upper() if b != 'unary' else 'the unaries'} in F1 "
+                     f"({cell(values, signed=True)}; {interval_label(len(values))} {unit}, paired): {value['verdict']}")
     return "; ".join(words) + "."
 
 
