@@ -6,13 +6,14 @@ evaluation worlds under each loss, every learner at the spec `cqp-env tune-learn
 and fits the oracle, as `cqp-env run` and `cqp-env oracle` do (resumable: finished runs and oracle files are
 kept); then, or given results folders (one per loss, each holding every learner and the oracle files of the same
 scenario and seeds), it prints over the recovery window after the switch (the frames the report's `recovery`
-averages): the frozen Θ, the hindsight oracle and the loss oracle, and for each learner its recovery, its paired
-gain over the frozen Θ and the share of the oracle's headroom that gain is.
+averages): the frozen Θ, the hindsight oracle and the loss oracle, and for each learner its recovery, its gain over
+the frozen Θ paired by run key with its verdict (core.paired: δ = 0.01, Holm over the learners of a loss) and the
+share of the oracle's headroom that gain is.
 
     .venv/bin/python benchmarks/flagship.py --run out/flagship --frames 60 --seeds 0 1 2 3 4 --json flagship.json
     .venv/bin/python benchmarks/flagship.py out/flagship/thesis out/flagship/tuned      # the tables again
 
-Every cell is the mean ± 95 % CI (t) over seeds (the values below three); differences are paired by seed.
+Every level is the mean ± 95 % CI (t) over seeds (the values below three), unpaired; gains are paired by run key.
 """
 from __future__ import annotations
 
@@ -25,6 +26,8 @@ import yaml
 
 from cqp_env.cli import main as cqp_env
 from cqp_env.core.metrics import format_interval, interval_label
+from cqp_env.core.paired import (DIFFERENCE_LABEL, Decision, decide_family, decided_count, difference_cell,
+                                 pair_runs)
 from cqp_env.core.storage import write_text_atomic
 from cqp_env.oracle import oracle_frame_accuracy
 from cqp_env.runs.learner_specs import tuned_specs
@@ -32,6 +35,7 @@ from cqp_env.runs.report import collect, collect_oracles
 from cqp_env.scenarios import derived_mapping
 
 SWITCH = Path(__file__).resolve().parents[1] / "scenarios" / "drive_0093_to_0071.yaml"
+DELTA = 0.01  # one point of recovery: what a verdict calls equivalent
 
 
 def run_flagship(out, frames: int, seeds, losses=("thesis", "tuned"), switch=SWITCH, oracle_options=()) -> list:
@@ -66,9 +70,22 @@ def oracle_window(oracle, frames: slice) -> dict:
             for name in ("frozen", "oracle", "loss_oracle")}
 
 
+def gains(learners: dict, frozen_label: str, seeds) -> dict:
+    """{label: (Pairing, Decision)} of every learner's recovery against the frozen Θ's on `seeds`, paired by run key,
+    the learners one family under Holm."""
+    def summaries(label):
+        return [run[0] for run in learners[label] if run[0]["seed"] in seeds]
+
+    pairings = {label: pair_runs(summaries(label), summaries(frozen_label), lambda s: s["recovery"])
+                for label in learners if label != frozen_label}
+    decisions = decide_family({label: p.differences for label, p in pairings.items()}, delta=DELTA)
+    return {label: (pairings[label], decisions[label]) for label in pairings}
+
+
 def loss_summary(results_dir) -> dict:
-    """{"loss", "seeds", "frozen", "oracle", "loss_oracle", "learners": {label: {"recovery", "gain", "share"}}} of
-    one folder, per seed (the seeds every learner and the oracle share); "loss" is the runs' `--set loss=`."""
+    """{"loss", "seeds", "frozen", "oracle", "loss_oracle", "learners": {label: {"recovery", "gain", "share",
+    "decision"}}} of one folder, per seed (the seeds every learner and the oracle share; "gain" paired by run key,
+    "decision" its verdict, absent for the frozen Θ); "loss" is the runs' `--set loss=`."""
     (scenario, learners), = collect(results_dir).items()
     losses = {(run[0].get("env_overrides") or {}).get("loss", "default") for runs in learners.values() for run in runs}
     oracles = {seed: oracle for (seed, _), oracle in collect_oracles(results_dir)[scenario].items()}
@@ -80,20 +97,23 @@ def loss_summary(results_dir) -> dict:
     out = {name: [b[name] for b in base] for name in ("frozen", "oracle", "loss_oracle")}
     out["seeds"], out["loss"] = seeds, " ".join(sorted(losses))
     frozen_label = next(label for label in learners if label.startswith("frozen"))
-    frozen = np.array([run[0]["recovery"] for run in learners[frozen_label] if run[0]["seed"] in seeds])
-    headroom = np.array(out["oracle"]) - np.array(out["frozen"])
+    headroom = float(np.mean(np.array(out["oracle"]) - np.array(out["frozen"])))
+    paired = gains(learners, frozen_label, seeds)
     out["learners"] = {}
     for label, runs in learners.items():
-        recovery = np.array([run[0]["recovery"] for run in runs if run[0]["seed"] in seeds])
-        out["learners"][label] = {"recovery": recovery.tolist(), "gain": (recovery - frozen).tolist(),
-                                  "share": float(np.mean(recovery - frozen) / np.mean(headroom))}
+        row = out["learners"][label] = {"recovery": [run[0]["recovery"] for run in runs if run[0]["seed"] in seeds]}
+        if label in paired:
+            pairing, decision = paired[label]
+            row.update(gain=pairing.differences.tolist(), share=decision.mean / headroom, decision=decision.as_dict(),
+                       left_out=pairing.note())
     return out
 
 
 def markdown(summaries: dict) -> str:
     """The headroom table (one row per loss) and the learners' table (one column pair per loss)."""
     n = len(next(iter(summaries.values()))["seeds"])
-    lines = [f"Over the recovery window after the switch; {interval_label(n)} seeds, differences paired by seed.", "",
+    lines = [f"Over the recovery window after the switch; levels {interval_label(n)} seeds, unpaired; − frozen: "
+             f"{DIFFERENCE_LABEL} by run key, δ = {DELTA:g}, Holm over the learners of each loss.", "",
              "| loss | frozen Θ | oracle | headroom | loss oracle | loss oracle − frozen |", "|" + "---|" * 6]
     for loss, s in summaries.items():
         frozen, oracle, local = (np.array(s[k]) for k in ("frozen", "oracle", "loss_oracle"))
@@ -108,11 +128,21 @@ def markdown(summaries: dict) -> str:
         for s in summaries.values():
             label = next((label for label in s["learners"] if label.split(" ")[0] == name), None)
             row = s["learners"].get(label)
-            cells += ["—"] * 3 if row is None else [format_interval(row["recovery"]),
-                                                    format_interval(row["gain"], signed=True),
-                                                    f"{100 * row['share']:.0f} %"]
+            cells += ["—"] * 3 if row is None else [format_interval(row["recovery"]), *_gain_cells(row)]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    lines += ["", "Decided against the frozen Θ: " + "; ".join(
+        f"{loss} {decided_count(r['decision']['verdict'] for r in s['learners'].values() if 'decision' in r)}"
+        for loss, s in summaries.items()) + "."]
     return "\n".join(lines)
+
+
+def _gain_cells(row: dict) -> list:
+    """A learner's paired gain over the frozen Θ with its verdict and its share of the headroom ('baseline' for
+    the frozen Θ itself)."""
+    if "decision" not in row:
+        return ["baseline", "—"]
+    decision = row["decision"]
+    return [difference_cell(Decision(**decision)), f"{100 * row['share']:.0f} %"]
 
 
 def main(argv=None):

@@ -165,7 +165,12 @@ def test_the_flagship_table_is_the_runs_and_oracle_files_over_the_recovery_windo
         assert summary["frozen"][k] == pytest.approx(np.mean(frozen["accuracy"][3:5]))  # the oracle's frozen is the run's
         adagrad = json.loads((out / "tiny" / f"adagrad__seed{seed}.json").read_text())["recovery"]
         assert summary["learners"]["adagrad"]["gain"][k] == pytest.approx(adagrad - summary["frozen"][k])
-    assert "| adagrad | " in flagship.markdown({"thesis": summary})
+    decision = summary["learners"]["adagrad"]["decision"]
+    assert decision["n"] == 3 and decision["verdict"] in ("better", "worse", "equivalent", "undecided")
+    assert "decision" not in summary["learners"]["frozen"]
+    text = flagship.markdown({"thesis": summary})
+    assert "| adagrad | " in text and f"{decision['verdict']} |" in text and "| baseline | — |" in text
+    assert "Decided against the frozen Θ: thesis " in text and "paired" in text
 
 
 def test_the_flagship_run_gives_every_tuned_learner_and_the_oracle_and_resumes(tmp_path, tiny_scenario_file):
