@@ -4,6 +4,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from scipy.cluster.hierarchy import fcluster, linkage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
 
 from cqp_env.core.classes import BUILDING, CLASS_NAMES, GROUND, N_CLASSES, PEDESTRIAN, SKY, UNKNOWN, VEGETATION, VEHICLE
 from cqp_env.perception.association import associate_superpixels
@@ -166,13 +169,12 @@ def test_ground_plane_error_and_nominal_fallback():
 
 
 # ---------------------------------------------------------------- clusters against single linkage
-@pytest.mark.parametrize("chunk_points", [10**6, 37, 1])  # one slab, many slabs, one point per slab
-def test_clusters_match_scipy_single_linkage(chunk_points):
+def test_clusters_match_scipy_single_linkage():
     rng = np.random.default_rng(3)
     centres = rng.uniform(-10, 10, (12, 3))
     xyz = np.vstack([c + rng.normal(0, 0.3, (int(n), 3)) for c, n in zip(centres, rng.integers(5, 80, 12))])
     radius, min_points = 0.5, 20
-    ours = euclidean_clusters(xyz, radius=radius, min_points=min_points, chunk_points=chunk_points)
+    ours = euclidean_clusters(xyz, radius=radius, min_points=min_points)
     reference = fcluster(linkage(xyz, "single"), t=radius, criterion="distance")
     sizes = np.bincount(reference)[reference]
     assert np.array_equal(ours >= 0, sizes >= min_points)
@@ -183,6 +185,36 @@ def test_clusters_match_scipy_single_linkage(chunk_points):
     # ids are 0..K-1, largest first
     counts = np.bincount(ours[kept])
     assert np.all(np.diff(counts) <= 0)
+
+
+def kdtree_clusters(xyz, radius, min_points):
+    """euclidean_clusters as it was: cKDTree pairs and scipy's connected components, ids by size then by first point."""
+    pairs = cKDTree(xyz).query_pairs(radius, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs), np.int8), (pairs[:, 0], pairs[:, 1])), shape=(len(xyz),) * 2).tocsr()
+    _, component = connected_components(graph, directed=True, connection="weak")
+    counts = np.bincount(component)
+    by_size = np.lexsort((np.arange(len(counts)), -counts))  # larger first, then lower component id
+    large = by_size[counts[by_size] >= min_points]
+    ids = np.full(len(counts), -1, dtype=np.int64)
+    ids[large] = np.arange(len(large))
+    return ids[component]
+
+
+def test_clusters_are_the_kdtree_ones_on_scans():
+    """Identical ids to the cKDTree form on a simulated scan, on a lattice whose neighbours lie at exactly the
+    radius, and on a real scan when ../shared/data has one."""
+    from cqp_env.sources.synthetic import SyntheticDrive
+
+    clouds = [SyntheticDrive("urban-traffic", seed=4, horizontal_resolution_deg=0.7).frame(3).points[:, :3]]
+    lattice = np.stack(np.meshgrid(*[np.arange(12) * 0.4] * 3, indexing="ij"), -1).reshape(-1, 3)
+    clouds.append(np.vstack([lattice[::3], lattice[1::3] + 1e-9]))
+    if KITTI_OBJECT.is_dir():
+        clouds.append(ObjectDataset(KITTI_OBJECT.parent).frame(0).points[:, :3])
+    for cloud in clouds:
+        cloud = np.asarray(cloud, np.float64)
+        for radius, min_points in ((0.4, 150), (0.4, 1), (0.25, 10)):
+            np.testing.assert_array_equal(euclidean_clusters(cloud, radius, min_points),
+                                          kdtree_clusters(cloud, radius, min_points))
 
 
 def test_clusters_bad_input():

@@ -10,8 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cqp_env.perception.cache import load_prepared, prepare_source
-from cqp_env.core.problem import FrameProblem
+from cqp_env.perception.cache import load_prepared, prepare_source, read_problem
 from cqp_env.sources.spec import SourceSpec, open_source, source_has_scans
 
 
@@ -26,8 +25,16 @@ def require_scans(spec, needed_by: str) -> None:
                          "references (its frames can be prepared and scored, not learnt on)")
 
 
+def source_frames_spec(spec, frames: int, seed: int) -> SourceSpec:
+    """The spec of the frames a source's first `frames` problems are prepared from: a simulated world takes its
+    frame count and seed from the scenario segment (its other options from the spec), any other source is itself."""
+    spec = SourceSpec.parse(spec)
+    return spec.with_options(frames=int(frames), seed=int(seed)) if spec.kind == "synthetic" else spec
+
+
 class SourceProblems:
-    """The first `frames` CRF problems of one source spec, loaded from the perception cache on access."""
+    """The first `frames` CRF problems of one source spec, loaded from the perception cache on access (each file
+    decoded once per process: cqp_env.perception.cache.read_problem)."""
 
     def __init__(self, spec, frames: int, seed: int = 0, cache_dir=None, progress: bool = True):
         self.spec = spec = SourceSpec.parse(spec)
@@ -40,8 +47,7 @@ class SourceProblems:
         else:
             if cache_dir is None:
                 raise ValueError(f"source {spec}: a cache folder is needed to prepare frames")
-            # frames and seed of the simulated world come from the scenario segment, other options from the spec
-            frames_spec = spec.with_options(frames=int(frames), seed=int(seed)) if spec.kind == "synthetic" else spec
+            frames_spec = source_frames_spec(spec, frames, seed)
             self.frames_spec = str(frames_spec)
             # the parsed spec, not its text, so that a simulated profile read with the scenario is not read again
             self._opened = open_source(frames_spec)
@@ -58,7 +64,7 @@ class SourceProblems:
         """(FrameProblem, pixel labels or None) of the frame at `position`."""
         if not 0 <= position < self.frames:
             raise IndexError(f"source {self.spec}: frame {position} outside 0..{self.frames - 1}")
-        problem = FrameProblem.load(self.paths[position]) if self.paths is not None else self._problems[position]
+        problem = read_problem(self.paths[position]) if self.paths is not None else self._problems[position]
         return problem, self._pixel_labels(position, problem)
 
     def _pixel_labels(self, position: int, problem):

@@ -3,18 +3,24 @@
 A changed setting, model file or source gives a new key, so a stale cache is never reused. Files are
 written atomically, an interrupted run resumes with the frames still missing, and a corrupt or
 truncated file (FrameProblem.load raises ProblemError) or one built for another frame is rebuilt.
+A process decodes each frame file once while it is unchanged (`read_problem`, bounded by
+PROBLEM_MEMORY_BYTES): several runs on one world in one process share the decoded frames.
 """
 from __future__ import annotations
 
+import copy
 import hashlib
 import json
 import os
 import time
 import warnings
+from collections import OrderedDict
 from collections.abc import Sequence
+from dataclasses import fields
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
+import numpy as np
 from tqdm.auto import tqdm
 
 from cqp_env.perception.pipeline import (
@@ -32,6 +38,38 @@ from cqp_env.core.workers import ignore_interrupts
 MANIFEST = "manifest.json"
 FRAME_FILE = "frame_{:06d}.npz"
 STALE_SECONDS = 600  # a temporary file this old belongs to an interrupted run
+PROBLEM_MEMORY_BYTES = 768 * 2**20  # decoded frames kept per process (~2 MB each at 1242×375: ~380 frames)
+_DECODED = OrderedDict()  # (path, inode, size, mtime) -> FrameProblem with read-only arrays, least recent first
+
+
+def read_problem(path) -> FrameProblem:
+    """The FrameProblem of a frame file, decoded once per process while the file is unchanged (same inode,
+    size and modification time; least recently read frames are dropped beyond PROBLEM_MEMORY_BYTES).
+
+    Every caller gets its own FrameProblem and meta dict over shared arrays, which are read-only: a change to
+    one would otherwise show in every later run of the process.
+    """
+    path = Path(path)
+    status = path.stat()
+    key = (str(path.resolve()), status.st_ino, status.st_size, status.st_mtime_ns)
+    problem = _DECODED.get(key)
+    if problem is None:
+        problem = FrameProblem.load(path)
+        for array in (getattr(problem, f.name) for f in fields(problem)):
+            if isinstance(array, np.ndarray):
+                array.setflags(write=False)
+        _DECODED[key] = problem
+        while len(_DECODED) > 1 and sum(map(_decoded_bytes, _DECODED.values())) > PROBLEM_MEMORY_BYTES:
+            _DECODED.popitem(last=False)
+    else:
+        _DECODED.move_to_end(key)
+    own = copy.copy(problem)
+    own.meta = copy.deepcopy(problem.meta)
+    return own
+
+
+def _decoded_bytes(problem: FrameProblem) -> int:
+    return sum(array.nbytes for array in (getattr(problem, f.name) for f in fields(problem)) if isinstance(array, np.ndarray))
 
 
 def cache_key(identity: str, settings: PerceptionSettings, models_digest: str) -> str:
@@ -51,7 +89,7 @@ def cached_problem(path: Path, position: int, settings_hash: str):
     if not path.is_file():
         return None
     try:
-        problem = FrameProblem.load(path)
+        problem = read_problem(path)
     except ProblemError as error:
         warnings.warn(f"{path}: unusable cache file, rebuilding it ({error})", stacklevel=3)
         return None
@@ -205,7 +243,7 @@ class PreparedSource(Sequence):
     def __getitem__(self, index):
         if isinstance(index, slice):
             return [self[i] for i in range(*index.indices(len(self)))]
-        return FrameProblem.load(self.paths[index])
+        return read_problem(self.paths[index])
 
 
 def load_prepared(directory) -> PreparedSource:

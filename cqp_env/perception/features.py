@@ -19,17 +19,17 @@ import cv2
 import numpy as np
 
 from cqp_env.perception.superpixels import superpixel_centroids, superpixel_sizes
+# the compiled pixel sums (numba) are imported inside the functions that use them: numba takes a second to load
+# and `cqp-env --help` must not pay for it
 
 N_BINS = 50
 N_LOCATION_BINS = 25
 BOX = 15
 MAGNITUDE_MAX = 128.0  # Sobel magnitude (/8-scaled, i.e. intensity steps per pixel) mapped to the last bin
 
-HALF_TURN = np.float32(np.pi)
-SQUARES = np.arange(256, dtype=np.float64) ** 2
-# 8-bit OpenCV HSV value -> channel·N_BINS + bin (H in 0..179, S and V in 0..255)
-HSV_CODES = [(np.arange(256) * N_BINS // extent + channel * N_BINS).astype(np.int32)
-             for channel, extent in enumerate((180, 256, 256))]
+# 8-bit OpenCV HSV value -> channel·N_BINS + bin (H in 0..179, S and V in 0..255), one row per channel
+HSV_CODES = np.stack([(np.arange(256) * N_BINS // extent + channel * N_BINS).astype(np.int32)
+                      for channel, extent in enumerate((180, 256, 256))])
 
 FEATURE_LAYOUT = {
     "grad_magnitude": slice(0, 150),
@@ -44,54 +44,37 @@ N_FEATURES = 506
 
 
 def rgb_gradients(image):
-    """Per-channel Sobel gradient magnitude and unsigned orientation in [0, π) (H×W×3 float32 each)."""
+    """Per-channel Sobel gradient magnitude and angle in [0, 2π] (H×W×3 float32 each; the orientation is the
+    angle mod π, taken where it is binned)."""
     channels = image.astype(np.float32) / 8.0
     dx = cv2.Sobel(channels, cv2.CV_32F, 1, 0, ksize=3)
     dy = cv2.Sobel(channels, cv2.CV_32F, 0, 1, ksize=3)
-    magnitude, angle = cv2.cartToPolar(dx, dy)
-    # angle mod π for angle in [0, 2π]: one exact subtraction (Sterbenz), ~10× faster than np.mod's fmod
-    return magnitude, np.where(angle >= HALF_TURN, angle - HALF_TURN, angle)
+    return cv2.cartToPolar(dx, dy)
 
 
-def box_pixel_indices(centroids, shape, box=BOX):
-    """Flat pixel indices of the box×box window at each centroid, shifted inside the image (m × box²)."""
+def box_corners(centroids, shape, box=BOX):
+    """(top, left) of the box×box window at each centroid, shifted inside the image (m int64 each)."""
     height, width = shape
     if height < box or width < box:
         raise ValueError(f"image {height}×{width} is smaller than the {box}×{box} gradient box")
     half = box // 2
     top = np.clip(np.rint(centroids[:, 1]).astype(np.int64) - half, 0, height - box)
     left = np.clip(np.rint(centroids[:, 0]).astype(np.int64) - half, 0, width - box)
-    offsets = (np.arange(box)[:, None] * width + np.arange(box)[None, :]).ravel()
-    return (top * width + left)[:, None] + offsets[None, :]
-
-
-def _box_histograms(bin_index, weights, n_bins):
-    """Histograms (m × channels·n_bins) over each box of per-pixel bins (small ints) and weights, both channels × m × box².
-
-    np.bincount adds each bin's pixels in raster order within the box, whatever the layout of the channels.
-    """
-    n_channels, m, _ = bin_index.shape
-    offsets = (np.arange(m, dtype=np.int32)[None, :, None] * n_channels
-               + np.arange(n_channels, dtype=np.int32)[:, None, None]) * n_bins  # code: (box·C + channel)·bins + bin
-    codes = (bin_index + offsets).ravel()
-    hist = np.bincount(codes, weights=None if weights is None else weights.ravel(), minlength=m * n_channels * n_bins)
-    return hist.reshape(m, n_channels, n_bins)
+    return top, left
 
 
 def texture_features(image, centroids):
-    """Gradient-magnitude and orientation histograms over the 15×15 box at each centroid (m×150 each)."""
-    magnitude, orientation = rgb_gradients(image)
-    boxes = box_pixel_indices(centroids, image.shape[:2])
-    # each channel's plane gathered at the boxes' pixels (3 × m × box² float32) and binned there: a gather of
-    # 4-byte items is several times faster than one of 3-channel pixels, and bins only the boxes' pixels
-    magnitude = np.stack([np.take(plane, boxes) for plane in cv2.split(magnitude)])
-    orientation = np.stack([np.take(plane, boxes) for plane in cv2.split(orientation)])
-    magnitude_bin = np.minimum((magnitude * (N_BINS / MAGNITUDE_MAX)).astype(np.int32), N_BINS - 1)
-    # floor by truncation (the scaled orientations are ≥ 0.5), then bin N_BINS wrapped to 0 (it was % N_BINS)
-    orientation_bin = (orientation * (N_BINS / np.pi) + 0.5).astype(np.int32)
-    orientation_bin[orientation_bin == N_BINS] = 0
-    mag_hist = _box_histograms(magnitude_bin, None, N_BINS) / boxes.shape[1]
-    ori_hist = _box_histograms(orientation_bin, magnitude, N_BINS)
+    """Gradient-magnitude and orientation histograms over the 15×15 box at each centroid (m×150 each).
+
+    The bins of the boxes' pixels are counted, and their magnitudes added in each box's raster order, in
+    one compiled pass (pixel_sums.box_histograms: np.bincount's sums bit for bit)."""
+    from cqp_env.perception.pixel_sums import box_histograms
+
+    magnitude, angle = rgb_gradients(image)
+    top, left = box_corners(centroids, image.shape[:2])
+    counts, ori_hist = box_histograms(magnitude, angle, top, left, BOX, N_BINS,
+                                      np.float32(N_BINS / MAGNITUDE_MAX), np.float32(N_BINS / np.pi))
+    mag_hist = counts / (BOX * BOX)
     total = ori_hist.sum(axis=2, keepdims=True)
     ori_hist = np.divide(ori_hist, total, out=np.zeros_like(ori_hist), where=total > 1e-9)
     m = len(centroids)
@@ -100,19 +83,15 @@ def texture_features(image, centroids):
 
 def colour_features(image, superpixels, m, size):
     """RGB mean and std (m×3 each, [0, 1] units) and per-channel HSV histograms (m×150) of each superpixel."""
-    flat = superpixels.ravel()
-    rgb = image.reshape(-1, 3)
+    from cqp_env.perception.pixel_sums import colour_sums
+
     denom = np.maximum(size, 1)[:, None]
-    # sums of the 8-bit values and of their squares are exact in float64; scaled to [0, 1] afterwards
-    sums = np.stack([np.bincount(flat, weights=rgb[:, c], minlength=m)[:m] for c in range(3)], axis=1)
-    squares = np.stack([np.bincount(flat, weights=SQUARES[rgb[:, c]], minlength=m)[:m] for c in range(3)], axis=1)
+    hsv = cv2.cvtColor(image, cv2.COLOR_RGB2HSV)
+    # sums of the 8-bit values and of their squares are exact; scaled to [0, 1] afterwards
+    sums, squares, counts = colour_sums(superpixels, image, hsv, HSV_CODES, m)
     mean = sums / (255.0 * denom)
     std = np.sqrt(np.maximum(squares / (255.0 ** 2 * denom) - mean ** 2, 0.0))
-    hsv = cv2.cvtColor(image, cv2.COLOR_RGB2HSV).reshape(-1, 3)
-    codes = np.column_stack([HSV_CODES[c][hsv[:, c]] for c in range(3)])  # channel·N_BINS + bin, per pixel
-    index = flat.astype(np.int32)[:, None] * (3 * N_BINS) + codes
-    hist = np.bincount(index.ravel(), minlength=m * 3 * N_BINS)[:m * 3 * N_BINS].reshape(m, 3 * N_BINS) / denom
-    return mean, std, hist
+    return mean, std, counts / denom
 
 
 def location_features(centroids, shape):

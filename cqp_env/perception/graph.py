@@ -12,6 +12,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from cqp_env.perception.features import FEATURE_LAYOUT
+# the compiled pixel sums (numba) are imported inside hsv_cone_means: numba takes a second to load and
+# `cqp-env --help` must not pay for it
 
 HSV_CONE_DIAMETER = np.sqrt(5.0)  # θ_c: from (1, 0, 1) to (−1, 0, 0) in the (s cos h, s sin h, v) cone
 HUE_COS, HUE_SIN = np.cos(np.arange(256) * (np.pi / 90.0)), np.sin(np.arange(256) * (np.pi / 90.0))  # 8-bit hue = degrees / 2
@@ -54,13 +56,12 @@ def bhattacharyya(a, b):
 
 
 def hsv_cone_means(image, superpixels, m, size):
-    """Mean (s cos h, s sin h, v) of each superpixel, m×3 with s, v in [0, 1]."""
-    hsv = cv2.cvtColor(image, cv2.COLOR_RGB2HSV).reshape(-1, 3)
-    saturation = hsv[:, 1] / 255.0
-    cone = (saturation * HUE_COS[hsv[:, 0]], saturation * HUE_SIN[hsv[:, 0]], hsv[:, 2] / 255.0)
-    flat = superpixels.ravel()
-    denom = np.maximum(size, 1)
-    return np.stack([np.bincount(flat, weights=c, minlength=m)[:m] / denom for c in cone], axis=1)
+    """Mean (s cos h, s sin h, v) of each superpixel, m×3 with s, v in [0, 1] (the sums in raster order, as
+    np.bincount takes them, in one compiled pass)."""
+    from cqp_env.perception.pixel_sums import cone_sums
+
+    hsv = cv2.cvtColor(image, cv2.COLOR_RGB2HSV)
+    return cone_sums(superpixels, hsv, HUE_COS, HUE_SIN, m) / np.maximum(size, 1)[:, None]
 
 
 def dissimilarity(edges, mean_colour, centroids, histograms, diagonal):

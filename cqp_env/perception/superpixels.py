@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-# the SLIC kernel (numba) is imported inside slic_superpixels: numba takes a second to load and `cqp-env --help`
-# must not pay for it
+# the compiled kernels (numba: SLIC, pixel sums) are imported inside the functions that use them: numba takes a
+# second to load and `cqp-env --help` must not pay for it
 
 
 def slic_superpixels(image, n_segments=1600, compactness=20.0, sigma=1.0, min_size_factor=0.2, max_num_iter=5):
@@ -44,13 +44,13 @@ def superpixel_sizes(superpixels, m):
 
 
 def superpixel_centroids(superpixels, m):
-    """Centre of mass of each superpixel as (x = column, y = row) in pixels, m×2 float64."""
-    rows, cols = np.indices(superpixels.shape)
-    flat = superpixels.ravel()
-    size = np.maximum(superpixel_sizes(superpixels, m), 1)
-    x = np.bincount(flat, weights=cols.ravel(), minlength=m)[:m] / size
-    y = np.bincount(flat, weights=rows.ravel(), minlength=m)[:m] / size
-    return np.stack([x, y], axis=1)
+    """Centre of mass of each superpixel as (x = column, y = row) in pixels, m×2 float64 (exact integer sums
+    in one compiled pass, cqp_env.perception.pixel_sums)."""
+    from cqp_env.perception.pixel_sums import position_sums
+
+    count, cols, rows = position_sums(superpixels, m)
+    size = np.maximum(count, 1)
+    return np.stack([cols / size, rows / size], axis=1)
 
 
 def superpixel_majority(values, superpixels, m, n_values, ignore=None):
