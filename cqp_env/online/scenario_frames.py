@@ -154,15 +154,22 @@ class ScenarioFrames:
         segment = self.scenario.segments[k]
         key = self.source_keys[k]
         if key not in self._sources:
-            readers = [i for i, other in enumerate(self.source_keys) if other == key]
-            needed = max(self._frames_needed(i) for i in readers)
             require_scans(key[0], f"segment {segment.name!r}")
-            self._sources[key] = SourceProblems(key[0], frames=needed, seed=key[1], cache_dir=self.cache_dir)
+            self._sources[key] = SourceProblems(key[0], frames=self.source_frames()[key], seed=key[1],
+                                                cache_dir=self.cache_dir)
         source = self._sources[key]
         if source.frames < segment.stop:
             raise ValueError(f"segment {segment.name!r}: source {key[0]} has {source.frames} frames, "
                              f"the scenario asks for frames up to {segment.stop}")
         return source
+
+    def source_frames(self) -> dict:
+        """{(spec, world seed): frames read from it} of every frame source: the most any segment reading it needs."""
+        needs = {}
+        for k, key in enumerate(self.source_keys):
+            if key is not None:
+                needs[key] = max(needs.get(key, 0), self._frames_needed(k))
+        return needs
 
     def _frames_needed(self, k: int) -> int:
         """Frames segment k reads from its source: its range plus what a following gradual join may draw."""

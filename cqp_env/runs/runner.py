@@ -11,6 +11,7 @@ Ray, skipping finished runs.
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import json
 import multiprocessing
@@ -18,12 +19,10 @@ import os
 import re
 import sys
 import time
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 import learners
@@ -32,9 +31,10 @@ from cqp_env.online.env import SegmentationStream
 from cqp_env.online.run_key import run_key
 from cqp_env.scenarios import load_scenario
 from cqp_env.core.storage import keyed_result, write_text_atomic
-from cqp_env.online.scenario_frames import ScenarioFrames, StandInWarning, results_cache_dir
+from cqp_env.online.scenario_frames import ScenarioFrames, results_cache_dir
 from cqp_env.core.workers import ignore_interrupts
-# torch and ray are imported inside the functions that use them: each takes seconds to load and `cqp-env --help` must not pay for it
+from cqp_env.runs.one_thread import one_thread
+from cqp_env.runs.ray_backend import Job, run_jobs
 
 FRAME_COLUMNS = ("frame", "segment", "switch", "after_switch", "frames_since_switch", "loss", "segment_time",
                  "grad_time", "learner_resets")
@@ -94,14 +94,22 @@ def run_one(scenario, learner: str, seed: int, out_dir, env_options=None, cache_
     finished = finished_summary(task, key["digest"])
     if finished is not None:
         return finished
+    summary, rows = compute_run(scenario, task, env, agent, key, progress, position)
+    write_run(task, summary, csv_text(rows))
+    return summary
+
+
+def compute_run(scenario, task: RunTask, env, agent, key, progress=False, position=0):
+    """(summary, per-frame rows) of one run, computed here and written nowhere (`_run_setup` gives env, agent, key)."""
+    seed = task.seed
     started = time.perf_counter()
-    rows, steps = run_episode(env, agent, seed, progress, position, f"{scenario.name} {learner} s{seed}")
+    rows, steps = run_episode(env, agent, seed, progress, position, f"{scenario.name} {task.learner} s{seed}")
     elapsed = time.perf_counter() - started
     summary = summarise(rows, scenario.switch_frames(), scenario.recovery_frames)
     summary.update({
-        "scenario": scenario.name, "scenario_path": str(scenario.path) if scenario.path else None, "learner": learner,
-        "seed": int(seed), "env_overrides": dict(task.env_options), "frames": len(rows), "steps": steps, "seconds": elapsed,
-        "steps_per_second": steps / elapsed if elapsed else float("nan"),
+        "scenario": scenario.name, "scenario_path": str(scenario.path) if scenario.path else None,
+        "learner": task.learner, "seed": seed, "env_overrides": dict(task.env_options), "frames": len(rows),
+        "steps": steps, "seconds": elapsed, "steps_per_second": steps / elapsed if elapsed else float("nan"),
         "env_options": _jsonable(vars(env.options)), "switch_frames": scenario.switch_frames(),
         "recovery_frames": scenario.recovery_frames,
         "stand_ins": [{"segment": s, "kitti": k, "stand_in": t} for s, k, t in env.scenario_frames.substitutions],
@@ -110,9 +118,13 @@ def run_one(scenario, learner: str, seed: int, out_dir, env_options=None, cache_
         "loss": env.loss.record(),  # which loss ran: name, file, digest and weights (cqp_env.crf.loss_file)
         "key": key["digest"], "key_fields": key["fields"],
     })
-    write_csv_atomic(task.frames_path, rows)
+    return summary, rows
+
+
+def write_run(task: RunTask, summary: dict, frames_csv: str) -> None:
+    """A run's result files, each atomically, the CSV first: the run is finished exactly when its JSON exists."""
+    write_text_atomic(task.frames_path, frames_csv)
     write_text_atomic(task.summary_path, json.dumps(summary, indent=1, sort_keys=True, allow_nan=True))
-    return summary
 
 
 def frames_cache(out_dir, given=None) -> Path:
@@ -209,7 +221,12 @@ def summarise(rows, switch_frames, recovery_frames) -> dict:
 
 # ---------------------------------------------------------------------------------- files
 def write_csv_atomic(path, rows) -> Path:
-    """Per-frame rows as CSV (fixed columns first, then metrics, then Θ), written atomically."""
+    """Per-frame rows as CSV (`csv_text`), written atomically."""
+    return write_text_atomic(path, csv_text(rows))
+
+
+def csv_text(rows) -> str:
+    """Per-frame rows as CSV text: fixed columns first, then metrics, then Θ."""
     extra = sorted({k for r in rows for k in r} - set(FRAME_COLUMNS) - set(THETA_COLUMNS))
     columns = list(FRAME_COLUMNS) + extra + list(THETA_COLUMNS)
     buffer = io.StringIO()
@@ -217,7 +234,7 @@ def write_csv_atomic(path, rows) -> Path:
     writer.writeheader()
     for row in rows:
         writer.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in row.items()})
-    return write_text_atomic(path, buffer.getvalue())
+    return buffer.getvalue()
 
 
 def read_csv(path) -> dict:
@@ -269,16 +286,51 @@ def prepare_tasks(tasks, progress=True):
 
 
 def _run_task(task: RunTask) -> str:
-    """Worker entry point: one thread for torch, BLAS and OpenMP per process (the pool is the parallelism,
-    and the same thread count everywhere keeps floating-point sums, hence results, identical)."""
-    import torch
-
-    torch.set_num_threads(1)
+    """Worker entry point: one thread for torch, BLAS and OpenMP per process (cqp_env.runs.one_thread)."""
     learners.import_policies(task.imports)
-    with threadpool_limits(limits=1), warnings.catch_warnings():
-        warnings.simplefilter("ignore", StandInWarning)  # the main process has told the user (run_key resolves sources)
+    with one_thread():
         run_one(task.scenario, task.learner, task.seed, task.out_dir, dict(task.env_options), progress=False)
     return str(task.stem)
+
+
+class RunKeyMismatch(RuntimeError):
+    """A worker would compute another run than the driver asked for (another drive, policy or model on its node)."""
+
+
+@dataclass(frozen=True)
+class RemoteRun:
+    """A run computed on a Ray worker from its node cache: checked against the driver's run key, then returned as
+    (summary, CSV text) for the driver to write."""
+
+    task: RunTask
+    key: dict  # the driver's run key of the task
+
+    def __call__(self, cache):
+        scenario = load_scenario(self.task.scenario)
+        env, agent, key = _run_setup(scenario, self.task, cache)
+        if key["digest"] != self.key["digest"]:
+            differ = sorted(k for k in key["fields"].keys() | self.key["fields"].keys()
+                            if key["fields"].get(k) != self.key["fields"].get(k))
+            raise RunKeyMismatch(f"{self.task.stem}: this node's run key {key['digest']} differs from the driver's "
+                                 f"{self.key['digest']} in {', '.join(differ)} (a KITTI drive, policy or model that "
+                                 "differs between the nodes)")
+        summary, rows = compute_run(scenario, self.task, env, agent, key)
+        return summary, csv_text(rows)
+
+
+def ray_jobs(todo) -> list:
+    """The Ray jobs of unfinished runs: each computed on a worker and written into the driver's OUT by the driver."""
+    jobs = []
+    for task in todo:
+        scenario = load_scenario(task.scenario)
+        key = _run_setup(scenario, task)[2]
+        jobs.append(Job(f"run {task.stem}", scenario, task.seed, frames_cache(task.out_dir),
+                        RemoteRun(task, key), functools.partial(_land_run, task), tuple(task.imports)))
+    return jobs
+
+
+def _land_run(task: RunTask, result) -> None:
+    write_run(task, *result)
 
 
 def sweep(tasks, backend: str = "local", workers: int = 2, address: str | None = None, progress=True,
@@ -326,25 +378,11 @@ def _run_pool(context, workers: int, todo, bar):
 
 
 def _sweep_ray(todo, workers, address, bar):
-    import ray
-
-    started_here = not ray.is_initialized()
-    if started_here:
-        if address:
-            ray.init(address=address, log_to_driver=False)
-        else:
-            ray.init(num_cpus=int(workers), include_dashboard=False, log_to_driver=False)
-    try:
-        remote = ray.remote(num_cpus=1)(_run_task)
-        pending = [remote.remote(t) for t in todo]
-        while pending:
-            ready, pending = ray.wait(pending, num_returns=1)
-            ray.get(ready)
-            bar.update(len(ready))
-    except BaseException:  # Ctrl-C, SIGTERM or a failed run: stop the runs still going
-        for ref in pending:
-            ray.cancel(ref, force=True)
-        raise
-    finally:
-        if started_here:
-            ray.shutdown()
+    """The runs as Ray jobs (cqp_env.runs.ray_backend); the object store's peak is said at the end."""
+    if not todo:
+        return
+    record = run_jobs(ray_jobs(todo), workers, address, bar)
+    message = (f"Ray: {len(todo)} runs, {record['prepared']} frame sets prepared on the cluster, object store peak "
+               f"{record['object_store_peak'] / 1e6:.1f} MB of frames")
+    if bar is not None and not bar.disable:
+        bar.write(message)

@@ -1,0 +1,193 @@
+"""Jobs (runs, oracle fits) on a Ray cluster whose nodes share no folder with the driver (docs/ray.md).
+
+Every input travels as an argument or an object and every result comes back as a value: a world's frames are
+prepared by a remote task that returns the files, which the driver writes into its frames cache and puts into the
+object store once per frame set (the primary copy on the driver's node, so a lost worker node loses nothing the
+jobs need); a job's worker writes the frames it reads into its node cache, computes, and returns its result, which
+the driver lands (writes into --out). A frame set's object is dropped when the last job reading it has landed.
+
+Faults: a task on a node that dies is retried elsewhere (`RETRIES`: max_retries=3 for system failures,
+retry_exceptions=False), and since only the driver writes, once, as each result arrives, every result lands
+exactly once. A task that raises stops the work, naming its job; so does Ctrl-C, and either way the remote tasks
+still going are cancelled (force). Every task carries the driver's code digest (cqp_env.runs.code_digest) and
+checks it on its node, and the user policies (`--import`) go with it as source (cqp_env.runs.shipped_policies).
+"""
+from __future__ import annotations
+
+import socket
+from dataclasses import dataclass
+from pathlib import Path
+
+from cqp_env.runs import frame_sets, shipped_policies
+from cqp_env.runs.code_digest import check_code_digest, code_digest
+from cqp_env.runs.one_thread import one_thread
+# ray is imported inside the functions that use it: it takes seconds to load and `cqp-env --help` must not pay for it
+
+RETRIES = {"max_retries": 3, "retry_exceptions": False}  # retried when a node or worker dies, never when a job raises
+PREPARE_MEMORY = 1 << 30  # bytes a remote preparation declares (rendering and perception of a full-size frame)
+
+
+@dataclass
+class Job:
+    """One remote task: what it computes on a worker (`work(node cache)`, picklable) from the worlds of `run_seed`
+    and what the driver does with its result (`land(result)`); `label` names it in errors."""
+
+    label: str
+    scenario: object
+    run_seed: int
+    cache: Path           # the driver's frames cache of those worlds
+    work: object
+    land: object
+    imports: tuple = ()   # resolved `--import` items the worker imports first
+
+
+class JobFailed(RuntimeError):
+    """A remote job raised, or its node failed more often than the retries allow."""
+
+
+def run_jobs(jobs, workers: int = 2, address: str | None = None, bar=None) -> dict:
+    """Run every job on Ray (the cluster at `address`, else a local Ray of `workers` CPUs), landing each result as it
+    arrives; `bar` (a tqdm) counts the preparations and jobs. Returns {"object_store_peak": bytes of frame sets held
+    in the object store at once, "prepared": frame sets prepared remotely}."""
+    import ray
+
+    started_here = _connect(address, workers)
+    try:
+        return _Schedule(jobs, bar).run()
+    finally:
+        if started_here:
+            ray.shutdown()
+
+
+def _connect(address, workers) -> bool:
+    """ray.init unless Ray is already initialised; whether this call started it."""
+    import ray
+
+    if ray.is_initialized():
+        return False
+    if address:
+        ray.init(address=address, log_to_driver=False)
+    else:
+        ray.init(num_cpus=int(workers), include_dashboard=False, log_to_driver=False)
+    return True
+
+
+class _Schedule:
+    """The driver's side: frame sets prepared or read, put, shared by the jobs that read them, dropped after them."""
+
+    def __init__(self, jobs, bar):
+        import ray
+
+        self.ray, self.bar, self.digest = ray, bar, code_digest()
+        self.jobs = list(jobs)
+        self.needs = {id(job): [(Path(job.cache), s) for s in frame_sets.world_frame_sets(job.scenario, job.run_seed)]
+                      for job in self.jobs}
+        self.readers = {}  # (cache, frame set) -> jobs not yet landed that read it
+        for job in self.jobs:
+            for key in self.needs[id(job)]:
+                self.readers[key] = self.readers.get(key, 0) + 1
+        self.objects, self.sizes = {}, {}  # (cache, frame set) -> its object in the store, its bytes
+        self.pending = {}  # ObjectRef -> ("prepare", key) | ("job", job)
+        self.held = self.peak = self.prepared = 0
+        self.waiting = list(self.jobs)
+        imports = sorted({item for job in self.jobs for item in job.imports})
+        self.policies = shipped_policies.ship(imports)
+        self.remote_job = ray.remote(num_cpus=1, **RETRIES)(_remote_job)
+
+    def run(self) -> dict:
+        ray = self.ray
+        prepare = ray.remote(num_cpus=1, memory=PREPARE_MEMORY, **RETRIES)(_remote_prepare)
+        try:
+            for key in self.readers:
+                paths = frame_sets.cached_files(key[1], key[0])
+                if paths is None:
+                    self.pending[prepare.remote(key[1], self.digest)] = ("prepare", key)
+                    self._grow(1)
+                else:
+                    self._put(key, paths)
+            self._submit()
+            while self.pending:
+                ready, _ = ray.wait(list(self.pending), num_returns=1)
+                kind, item = self.pending.pop(ready[0])
+                value = self._value(ready[0], item[1].label if kind == "prepare" else item.label)
+                if kind == "prepare":
+                    frame_sets.land_files(item[0], value)
+                    self.prepared += 1
+                    self._put(item, frame_sets.cached_files(item[1], item[0]))
+                    self._submit()
+                else:
+                    item.land(value)
+                    self._release(item)
+                if self.bar is not None:
+                    self.bar.update()
+        except BaseException:  # Ctrl-C, SIGTERM or a failed job: stop the remote tasks still going
+            for ref in self.pending:
+                ray.cancel(ref, force=True)
+            raise
+        return {"object_store_peak": self.peak, "prepared": self.prepared}
+
+    def _value(self, ref, label):
+        """The result of a finished task; a task that raised or whose retries ran out is a JobFailed naming its job."""
+        try:
+            return self.ray.get(ref)
+        except self.ray.exceptions.RayTaskError as error:
+            cause = getattr(error, "cause", None) or error
+            raise JobFailed(f"{label}: {type(cause).__name__}: {cause}") from error
+        except self.ray.exceptions.RayError as error:
+            raise JobFailed(f"{label}: failed on the Ray cluster after {RETRIES['max_retries']} retries: {error}") \
+                from error
+
+    def _put(self, key, paths):
+        """Put a frame set's run payload into the object store, once, from the driver (its primary copy here)."""
+        payload = frame_sets.run_payload(key[1], paths)
+        self.objects[key] = self.ray.put(payload)
+        self.sizes[key] = sum(len(data) for data in payload.values())
+        self.held += self.sizes[key]
+        self.peak = max(self.peak, self.held)
+
+    def _submit(self):
+        """Send every waiting job whose frame sets are all in the object store."""
+        still = []
+        for job in self.waiting:
+            keys = self.needs[id(job)]
+            if all(key in self.objects for key in keys):
+                refs = [self.objects[key] for key in keys]
+                self.pending[self.remote_job.remote(job.work, self.digest, self.policies, *refs)] = ("job", job)
+            else:
+                still.append(job)
+        self.waiting = still
+
+    def _release(self, job):
+        """Drop the frame sets no job still to land reads (Ray frees an object when no reference is left)."""
+        for key in self.needs[id(job)]:
+            self.readers[key] -= 1
+            if self.readers[key] == 0:
+                del self.objects[key]
+                self.held -= self.sizes.pop(key)
+
+    def _grow(self, n: int):
+        if self.bar is not None:
+            self.bar.total += n
+            self.bar.refresh()
+
+
+def _where() -> str:
+    return f"Ray node {socket.gethostname()}"
+
+
+def _remote_prepare(frame_set, digest: str) -> dict:
+    """Worker: prepare a frame set into the node cache; returns its files {name: bytes}."""
+    check_code_digest(digest, _where())
+    with one_thread():
+        return frame_sets.prepare_here(frame_set, frame_sets.node_cache())
+
+
+def _remote_job(work, digest: str, policies, *payloads):
+    """Worker: the job's frames into the node cache, its policies imported, then `work(node cache)` on one thread."""
+    check_code_digest(digest, _where())
+    cache = frame_sets.node_cache()
+    for payload in payloads:
+        frame_sets.materialize(cache, payload)
+    shipped_policies.install(policies, cache)
+    with one_thread():
+        return work(cache)
