@@ -8,6 +8,10 @@
 3. sweep throughput: runs per second of the process pool with 2 workers against 1 worker.
 
     nice -n 10 .venv/bin/python benchmarks/bench_env.py [--quick]
+    .venv/bin/python benchmarks/bench_env.py --frame        # the Algorithm-6 frame only (2. above), ~1 minute
+
+Learner frames per second per core is 1 / the frame's CPU seconds: what one core gives a learner on prepared
+frames.
 
 On a machine busy with other work, a niced sweep only gets the idle CPU, however many workers it has:
 the worker scaling shows only when the benchmark runs at the same priority as the rest. Times are given as
@@ -85,8 +89,16 @@ def sweep_rate(workers, runs, out):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="fewer steps and runs")
+    parser.add_argument("--frame", action="store_true", help="time the Algorithm-6 frame only")
     args = parser.parse_args()
     load = os.getloadavg()
+    if args.frame:
+        for reward in ("before", "after"):
+            r = step_rate("autodiff", 200, reward=reward)
+            print(f"Algorithm-6 frame (B = 10, m = 1600, reward={reward!r}): {1e3 * r['frame_s']:.1f} ms wall, "
+                  f"{1e3 * r['frame_cpu_s']:.1f} ms CPU -> {1 / r['frame_cpu_s']:.1f} learner frames/s per core; "
+                  f"load average {load[0]:.1f} -> {os.getloadavg()[0]:.1f}")
+        return
     auto = step_rate("autodiff", 40 if args.quick else 100)
     fd = step_rate("fd", 10 if args.quick else 20)
     free = step_rate("autodiff", 40 if args.quick else 100, reward="before")

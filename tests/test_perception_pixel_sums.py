@@ -9,7 +9,8 @@ import pytest
 from cqp_env.perception.features import (BOX, MAGNITUDE_MAX, N_BINS, colour_features, rgb_gradients,
                                          texture_features)
 from cqp_env.perception.graph import HUE_COS, HUE_SIN, hsv_cone_means
-from cqp_env.perception.superpixels import slic_superpixels, superpixel_centroids, superpixel_sizes
+from cqp_env.perception.superpixels import (slic_superpixels, superpixel_centroids, superpixel_majority,
+                                            superpixel_sizes)
 
 SQUARES = np.arange(256, dtype=np.float64) ** 2
 HSV_CODES = [(np.arange(256) * N_BINS // extent + channel * N_BINS).astype(np.int32)
@@ -102,6 +103,18 @@ def bincount_centroids(superpixels, m):
     return np.stack([x, y], axis=1)
 
 
+def bincount_majority(values, superpixels, m, n_values, ignore=None):
+    """superpixel_majority as it was: the (superpixel, value) codes counted by np.bincount."""
+    values, flat = np.asarray(values).ravel(), superpixels.ravel()
+    counted = np.ones(len(values), bool) if ignore is None else values != ignore
+    codes = flat[counted].astype(np.int64) * n_values + values[counted].astype(np.int64)
+    counts = np.bincount(codes, minlength=m * n_values)[:m * n_values].reshape(m, n_values)
+    majority = counts.argmax(1)
+    top = counts[np.arange(m), majority]
+    majority[top == 0] = -1
+    return majority, top / np.maximum(superpixel_sizes(superpixels, m), 1)
+
+
 def assert_same_bits(actual, expected):
     for a, b in zip(actual, expected):
         assert a.dtype == b.dtype and a.shape == b.shape
@@ -113,6 +126,19 @@ def test_centroids_are_the_bincount_ones(segmented):
     assert_same_bits([centroids], [bincount_centroids(superpixels, m)])
     with pytest.raises(ValueError, match="0..m-1"):
         superpixel_centroids(superpixels, m - 1)
+
+
+def test_majorities_are_the_bincount_ones(segmented):
+    _, superpixels, m, _, _ = segmented
+    rng = np.random.default_rng(2)
+    labels = rng.integers(0, 7, superpixels.shape).astype(np.uint8)
+    labels[rng.random(superpixels.shape) < 0.3] = 255
+    labels[superpixels == 0] = 255  # a superpixel with no counted pixel
+    for values, n_values, ignore in ((labels, 7, 255), (labels.astype(np.int64) % 3, 3, None)):
+        assert_same_bits(superpixel_majority(values, superpixels, m, n_values, ignore),
+                         bincount_majority(values, superpixels, m, n_values, ignore))
+    with pytest.raises(ValueError, match=r"0\.\.6 \(or be 255\), found \[9\]"):
+        superpixel_majority(np.where(labels == 3, 9, labels), superpixels, m, 7, ignore=255)
 
 
 def test_texture_histograms_are_the_bincount_ones(segmented):

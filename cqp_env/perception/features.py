@@ -110,8 +110,9 @@ def location_features(centroids, shape):
     return out
 
 
-def superpixel_features(image, superpixels, m, centroids=None, size=None):
-    """The 506 Table 3.1 features of every superpixel (m×506 float32), laid out as FEATURE_LAYOUT."""
+def superpixel_features(image, superpixels, m, centroids=None, size=None, texture=None, colour=None):
+    """The 506 Table 3.1 features of every superpixel (m×506 float32), laid out as FEATURE_LAYOUT (`texture`,
+    `colour`: texture_features and colour_features of the same frame, when they were computed beforehand)."""
     image = np.asarray(image)
     if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8:
         raise ValueError(f"image must be an H×W×3 uint8 RGB array, got {image.shape} {image.dtype}")
@@ -119,8 +120,8 @@ def superpixel_features(image, superpixels, m, centroids=None, size=None):
         raise ValueError(f"superpixels must have the image's shape {image.shape[:2]}, got {superpixels.shape}")
     centroids = superpixel_centroids(superpixels, m) if centroids is None else centroids
     size = superpixel_sizes(superpixels, m) if size is None else size
-    magnitude, orientation = texture_features(image, centroids)
-    mean, std, hsv = colour_features(image, superpixels, m, size)
+    magnitude, orientation = texture_features(image, centroids) if texture is None else texture
+    mean, std, hsv = colour_features(image, superpixels, m, size) if colour is None else colour
     loc_x, loc_y = location_features(centroids, image.shape[:2])
     features = np.hstack([magnitude, orientation, mean, std, hsv, loc_x, loc_y]).astype(np.float32)
     return features

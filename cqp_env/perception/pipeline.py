@@ -20,7 +20,7 @@ import yaml
 from cqp_env.core.classes import N_CLASSES
 from cqp_env.perception.association import LaserAssociation, associate_superpixels
 from cqp_env.perception.clusters import euclidean_clusters
-from cqp_env.perception.features import superpixel_features
+from cqp_env.perception.features import colour_features, superpixel_features, texture_features
 from cqp_env.perception.graph import build_graph, graph_layout
 from cqp_env.perception.ground_truth import superpixel_ground_truth
 from cqp_env.perception.ground import GroundPlane, GroundPlaneError, fit_ground_plane, nominal_ground_plane
@@ -161,9 +161,10 @@ def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels)
     """Build one frame's CRF problem; `meta` holds provenance, laser statistics and seconds per stage.
 
     The laser side up to the association (ground plane, projection, clusters) and the FCN need no
-    superpixels, so they run in side threads beside SLIC and the features, and so does the graph's layout
-    (edges, mean colours) beside the features (OpenCV, numpy, scipy and torch release the GIL); the problem
-    is the same bit for bit as when the stages run one after another.
+    superpixels, so they run in side threads beside SLIC and the features, and so do the texture histograms
+    and the graph's layout (edges, mean colours) beside the colour features (OpenCV, numpy, scipy, torch and
+    the compiled loops release the GIL); the problem is the same bit for bit as when the stages run one after
+    another.
     A stage's seconds are its own work, wherever it ran, so they add up to more than the frame's time.
     RANSAC's one-thread BLAS limit holds for the whole process while it runs, so frames are prepared in
     parallel by processes (cache.prepare_source), not by threads of one process.
@@ -187,9 +188,12 @@ def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels)
     size = superpixel_sizes(superpixels, m)
     centroids = superpixel_centroids(superpixels, m)
     lap("slic")
+    texture_job = pool.submit(_timed, texture_features, image, centroids)
     layout_job = pool.submit(_timed, graph_layout, image, superpixels, m, centroids, size, settings.neighbours)
-    features = superpixel_features(image, superpixels, m, centroids, size)
-    lap("features")
+    colour = colour_features(image, superpixels, m, size)
+    (texture, texture_seconds), texture_wait = _joined(texture_job)
+    features = superpixel_features(image, superpixels, m, centroids, size, texture=texture, colour=colour)
+    lap("features", beside=texture_seconds, waited=texture_wait)
     # joined before pLDA's product: RANSAC's one-thread BLAS limit (laser_scan) holds for the whole process
     (scan, laser_seconds), laser_wait = _joined(laser_job) if laser_job else ((None, 0.0), 0.0)
     plda = models.plda.predict_proba(features)
@@ -230,10 +234,10 @@ _THREADS = {}
 
 
 def _side_threads() -> ThreadPoolExecutor:
-    """This process's three threads for the work prepare_frame runs beside the main thread (made anew after a
-    fork, which threads do not survive)."""
+    """This process's four threads for the work prepare_frame runs beside the main thread (laser side, FCN,
+    texture, graph layout; made anew after a fork, which threads do not survive)."""
     if _THREADS.get("pid") != os.getpid():
-        _THREADS.update(pid=os.getpid(), pool=ThreadPoolExecutor(3, thread_name_prefix="prepare-frame"))
+        _THREADS.update(pid=os.getpid(), pool=ThreadPoolExecutor(4, thread_name_prefix="prepare-frame"))
     return _THREADS["pool"]
 
 

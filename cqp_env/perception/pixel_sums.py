@@ -30,6 +30,25 @@ def position_sums(superpixels, m):
 
 
 @numba.njit(cache=True, nogil=True)
+def value_counts(superpixels, values, m, n_values, ignore):
+    """Pixels of each value 0..n_values−1 in each superpixel (m×n_values int64), pixels equal to `ignore` not
+    counted; (superpixel ids outside 0..m−1 or values outside the range and not `ignore`: ValueError)."""
+    height, width = superpixels.shape
+    counts = np.zeros((m, n_values), np.int64)
+    for y in range(height):
+        for x in range(width):
+            k, value = superpixels[y, x], values[y, x]
+            if value == ignore:
+                continue
+            if k < 0 or k >= m:
+                raise ValueError("superpixel ids must lie in 0..m-1")
+            if value < 0 or value >= n_values:
+                raise ValueError("values must lie in 0..n_values-1")
+            counts[k, value] += 1
+    return counts
+
+
+@numba.njit(cache=True, nogil=True)
 def colour_sums(superpixels, rgb, hsv, hsv_codes, m):
     """(Σ RGB values m×3, Σ their squares m×3, HSV histogram counts m×B) of each superpixel, as float64;
     `hsv_codes[c, v]` is the bin of value v of HSV channel c in the flat histogram of B bins."""

@@ -57,24 +57,25 @@ def superpixel_majority(values, superpixels, m, n_values, ignore=None):
     """Most frequent value 0..n_values-1 in each superpixel and its share of the superpixel's pixels.
 
     Pixels equal to `ignore` are not counted (but stay in the share's denominator); a superpixel
-    with no counted pixel gets −1 and share 0. Returns (majority m int64, share m float64).
+    with no counted pixel gets −1 and share 0. Returns (majority m int64, share m float64). The counts are
+    taken in one compiled pass (cqp_env.perception.pixel_sums).
     """
-    values = np.asarray(values).ravel()
-    flat = superpixels.ravel()
-    if values.shape != flat.shape:
+    from cqp_env.perception.pixel_sums import value_counts
+
+    values = np.asarray(values)
+    if values.shape != superpixels.shape:
         raise ValueError(f"values must have the superpixel map's shape {superpixels.shape}, got {np.shape(values)}")
-    if ignore is None:  # every pixel counted: no masks to build (a third of the time on a KITTI frame)
-        if len(values) and (values.min() < 0 or values.max() >= n_values):
-            bad = (values < 0) | (values >= n_values)
-            raise ValueError(f"values must lie in 0..{n_values - 1}, found {np.unique(values[bad])[:5].tolist()}")
-        codes = flat.astype(np.int64) * n_values + values
-    else:
-        counted = values != ignore
-        bad = counted & ((values < 0) | (values >= n_values))
-        if bad.any():
-            raise ValueError(f"values must lie in 0..{n_values - 1} (or be {ignore}), found {np.unique(values[bad])[:5].tolist()}")
-        codes = flat[counted] * n_values + values[counted].astype(np.int64)
-    counts = np.bincount(codes, minlength=m * n_values)[:m * n_values].reshape(m, n_values)
+    if values.dtype.kind not in "iu":
+        raise ValueError(f"values must be integers, got {values.dtype}")
+    try:  # ignore: a value outside every integer type's range when none is ignored
+        counts = value_counts(superpixels, values, m, n_values, -2**63 if ignore is None else ignore)
+    except ValueError as error:
+        counted = values.ravel() if ignore is None else values.ravel()[values.ravel() != ignore]
+        bad = (counted < 0) | (counted >= n_values)
+        if not bad.any():
+            raise ValueError(f"superpixel_majority: {error}") from None
+        raise ValueError(f"values must lie in 0..{n_values - 1}" + ("" if ignore is None else f" (or be {ignore})")
+                         + f", found {np.unique(counted[bad])[:5].tolist()}") from None
     majority = counts.argmax(1)
     top = counts[np.arange(m), majority]
     majority[top == 0] = -1
