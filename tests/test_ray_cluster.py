@@ -163,9 +163,8 @@ def test_a_sweep_on_a_cluster_without_a_shared_folder_lands_every_result_once_an
         first = _sweep_command(cluster, scenario, driver / "out")
         output = first.communicate(timeout=240)[0]
         assert first.returncode == 0, output
-        assert f"{RUNS} runs finished" in output, output
-        assert "object store peak" in output, output
         _check_landed(driver / "out", local)
+        assert f"{RUNS} runs finished" in output and "object store peak" in output, output
         assert list((driver / "out" / ".cache" / "prepared").glob("*/frame_000001.npz")), \
             "the driver's frames cache holds the frames the workers prepared"
 

@@ -1,7 +1,16 @@
-"""Sweeps on Ray (a real local `ray.init(num_cpus=2)`) give the same results as the local process pool."""
+"""Sweeps and oracles on Ray (a real local `ray.init`) give the same results as the local backend; a job that raises
+stops the work naming it, and a node with other code is refused with both digests named."""
+import functools
+import json
+import operator
+
 import pytest
 
+from cqp_env.cli import main
+from cqp_env.runs import ray_backend
+from cqp_env.runs.code_digest import CodeMismatch, code_digest
 from cqp_env.runs.runner import sweep, sweep_tasks
+from cqp_env.scenarios import load_scenario
 from test_runner import RUNS, assert_same_results, results
 
 
@@ -15,3 +24,29 @@ def test_local_pool_and_ray_sweeps_give_identical_results(tmp_path, tiny_scenari
     local, on_ray = results(tmp_path / "local"), results(tmp_path / "ray")
     assert len(local) == 4
     assert_same_results(local, on_ray)
+
+
+def test_oracles_on_ray_equal_the_local_ones_and_a_failing_job_is_named(tmp_path, tiny_scenario_file):
+    """`cqp-env oracle --backend ray` writes the local backend's files; a job that raises stops run_jobs with a
+    JobFailed naming the job and the error, not retried."""
+    ray = pytest.importorskip("ray")
+    scenario = tiny_scenario_file(learners=["frozen"], seeds=[0, 1], recovery_frames=2)
+    budget = ["--budget", "steps=10", "--budget", "restarts=0", "--budget", "fit_frames=3", "--budget", "batch=2"]
+    assert main(["oracle", str(scenario), "--out", str(tmp_path / "local"), *budget, "--workers", "1"]) == 0
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        assert main(["oracle", str(scenario), "--out", str(tmp_path / "ray"), *budget, "--backend", "ray"]) == 0
+        broken = ray_backend.Job("run OUT/tiny/broken__seed0", load_scenario(scenario), 0, tmp_path / "cache",
+                                 functools.partial(operator.truediv, 1, 0), print)
+        with pytest.raises(ray_backend.JobFailed, match=r"run OUT/tiny/broken__seed0: .*TypeError"):
+            ray_backend.run_jobs([broken])
+    finally:
+        ray.shutdown()
+    for seed in (0, 1):
+        name = f"tiny/oracle__seed{seed}.json"
+        assert json.loads((tmp_path / "ray" / name).read_text()) == json.loads((tmp_path / "local" / name).read_text())
+
+
+def test_a_node_with_other_code_is_refused_naming_both_digests():
+    with pytest.raises(CodeMismatch, match=rf"digest {code_digest()}.*digest 0123456789abcdef"):
+        ray_backend._remote_job(None, "0123456789abcdef", ())

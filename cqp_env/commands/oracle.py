@@ -1,10 +1,13 @@
 """`cqp-env oracle SCENARIO`: the hindsight oracle per segment (headroom over Θ = 1, regret of learners)."""
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
-from cqp_env.commands import add_cache_option, add_kitti_option, add_seeds_option, add_worlds_option, parse_overrides, scenario_for_run
-from cqp_env.oracle import OracleBudget, current_oracle_file, write_oracle_file
+from cqp_env.commands import (add_backend_options, add_cache_option, add_kitti_option, add_seeds_option,
+                              add_worlds_option, parse_overrides, scenario_for_run)
+from cqp_env.oracle import OracleBudget
+from cqp_env.runs.oracle_fits import OracleFile, fit_oracle_files
 from cqp_env.runs.runner import frames_cache, learner_slug
 from cqp_env.scenarios import load_scenario
 
@@ -22,6 +25,7 @@ def configure(parser):
                              "checkpoints, restarts, spread, lr, reg), e.g. --budget steps=100")
     parser.add_argument("--force", action="store_true", help="refit even when the oracle file exists")
     add_cache_option(parser)
+    add_backend_options(parser)
     add_worlds_option(parser)
     add_kitti_option(parser)
 
@@ -39,16 +43,22 @@ def run(args) -> int:
     except TypeError as error:
         raise ValueError(f"--budget: {error}") from None
     loaded = load_scenario(args.scenario)
+    cache = frames_cache(args.out, args.cache)
+    oracles = []
     for seed in args.seeds if args.seeds is not None else loaded.seeds:
         scenario = scenario_for_run(loaded, seed, args.worlds, args.out)  # as `run` runs it
-        path = oracle_path(args.out, scenario.name, seed, overrides)
-        cache = frames_cache(args.out, args.cache)
-        if not args.force and current_oracle_file(path, scenario, seed, overrides, cache, budget):
-            print(f"{path}: exists, skipped (--force refits)")
+        oracle = OracleFile(oracle_path(args.out, scenario.name, seed, overrides), scenario, int(seed), cache, budget,
+                            overrides)
+        if not args.force and oracle.current():
+            print(f"{oracle.path}: exists, skipped (--force refits)")
             continue
-        result = write_oracle_file(path, scenario, seed, overrides, cache_dir=cache, budget=budget)
+        oracles.append(oracle)
+    fit_oracle_files(oracles, backend=args.backend, workers=args.workers, address=args.address)
+    for oracle in oracles:
+        result = json.loads(oracle.path.read_text())
         for segment in result["segments"]:
-            print(f"{scenario.name} seed {seed} {segment['name']:<16} frozen {segment['frozen']['accuracy']:.4f}  "
-                  f"oracle {segment['oracle']['accuracy']:.4f}  loss oracle {segment['loss_oracle']['accuracy']:.4f}")
-        print(f"written {path}")
+            print(f"{oracle.scenario.name} seed {oracle.seed} {segment['name']:<16} frozen "
+                  f"{segment['frozen']['accuracy']:.4f}  oracle {segment['oracle']['accuracy']:.4f}  "
+                  f"loss oracle {segment['loss_oracle']['accuracy']:.4f}")
+        print(f"written {oracle.path}")
     return 0

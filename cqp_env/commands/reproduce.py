@@ -46,6 +46,8 @@ def configure(parser):
     parser.add_argument("--backend", choices=("local", "ray"), default="local", help="Chapter 4: sweep backend")
     parser.add_argument("--workers", type=int, default=2,
                         help="worker processes (Chapter 3: worlds evaluated at once; Chapter 4: the sweep's)")
+    parser.add_argument("--address", help="Chapter 4 with --backend ray: the Ray cluster's address (default: start a "
+                                          "local Ray)")
     add_kitti_option(parser)
 
 
@@ -62,7 +64,8 @@ def run(args) -> int:
         print(chapter3.reproduce(out / "chapter3", config, cache_dir=frames_cache(out, args.cache),
                                  workers=args.workers))
     if config4 is not None:
-        print(chapter4.reproduce(out / "chapter4", config4, backend=args.backend, workers=args.workers))
+        print(chapter4.reproduce(out / "chapter4", config4, backend=args.backend, workers=args.workers,
+                                 address=args.address))
     print(f"index: {index.write_index(out)}")
     return 0
 

@@ -41,7 +41,7 @@ def run_key(env, learner, seed: int) -> dict:
         "learner": repr(learner),
         "seed": int(seed),
     }
-    source = learners.source_digest(learner)
+    source = None if isinstance(learner, str) else learners.source_digest(learner)  # an oracle names its budget
     if source is not None:  # a user's policy (`--import`): an edited file is a new run
         fields["learner_source"] = source
     if any(segment.kind != "problems" for segment in scenario.segments):

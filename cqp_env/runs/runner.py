@@ -273,15 +273,19 @@ def prepare_scenarios(scenarios, out_dir, cache_dir=None):
 
 
 def prepare_tasks(tasks, progress=True):
-    """Prepare every world the tasks' frame segments read, once each, in this process: a pool worker may not start
-    the preparation's own process pool, and two workers would otherwise prepare the same world twice."""
+    """Prepare every world the tasks' frame segments read, once each, in this process (`prepare_worlds`)."""
+    prepare_worlds((load_scenario(task.scenario), task.seed, frames_cache(task.out_dir)) for task in tasks)
+
+
+def prepare_worlds(worlds) -> None:
+    """Prepare each distinct world of (scenario, run seed, frames cache) triples once, in this process: a pool worker
+    may not start the preparation's own process pool, and two workers would otherwise prepare the same world twice."""
     done = set()
-    for task in tasks:
-        scenario = load_scenario(task.scenario)
-        key = (str(frames_cache(task.out_dir)), scenario.name, scenario.world_seeds(task.seed))
+    for scenario, seed, cache in worlds:
+        key = (str(cache), scenario.name, scenario.world_seeds(seed))
         if key in done or all(segment.kind == "problems" for segment in scenario.segments):
             continue
-        ScenarioFrames(scenario, cache_dir=frames_cache(task.out_dir), run_seed=task.seed).prepare()
+        ScenarioFrames(scenario, cache_dir=cache, run_seed=seed).prepare()
         done.add(key)
 
 

@@ -179,25 +179,28 @@ def plan(config: Chapter4Config, losses, out) -> Plan:
     return Plan(drives, board, switch, runs, all_specs, all_roles)
 
 
-def run_all(plan_: Plan, config: Chapter4Config, out, backend: str = "local", workers: int = 2, progress=True):
-    """Prepare every world's frames once, sweep every run (resumable), then fit the missing oracles."""
+def run_all(plan_: Plan, config: Chapter4Config, out, backend: str = "local", workers: int = 2, progress=True,
+            address: str | None = None):
+    """Prepare every world's frames once (on Ray, by the cluster), sweep every run (resumable), then fit the missing
+    oracles."""
     tasks = plan_.tasks(out)
     scenarios = {t.scenario.name: t.scenario for t in tasks}
-    prepare_worlds([scenarios[name] for name in sorted(scenarios)], config.run_seeds, out)
-    sweep(tasks, backend=backend, workers=workers, progress=progress)
+    if backend == "local":
+        prepare_worlds([scenarios[name] for name in sorted(scenarios)], config.run_seeds, out)
+    sweep(tasks, backend=backend, workers=workers, address=address, progress=progress)
     fit_oracles([*plan_.drives.values(), *plan_.board.values()], config.run_seeds, out, config.oracle_budget,
-                workers=workers, progress=progress)
+                backend=backend, workers=workers, address=address, progress=progress)
 
 
 def reproduce(out, config: Chapter4Config = FULL, backend: str = "local", workers: int = 2, progress=True,
-              board_out=None) -> str:
+              board_out=None, address: str | None = None) -> str:
     """Run and write everything of Chapter 4 under `out` and the leaderboard beside it (`board_out`, default the
     folder above `out`); return the Markdown of every item."""
     out = Path(out)
     runs_dir = out / ".runs"
     losses, note = available_losses(config.losses)
     plan_ = plan(config, losses, runs_dir)
-    run_all(plan_, config, runs_dir, backend, workers, progress)
+    run_all(plan_, config, runs_dir, backend, workers, progress, address)
     seeds = list(config.run_seeds)
 
     def get(key):

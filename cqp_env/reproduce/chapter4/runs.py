@@ -7,23 +7,16 @@ interrupted `reproduce` redoes only what is missing or stale.
 from __future__ import annotations
 
 import json
-import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
-import multiprocessing
-from concurrent.futures import ProcessPoolExecutor
 
 import yaml
-from threadpoolctl import threadpool_limits
-from tqdm.auto import tqdm
 
+from cqp_env.runs.oracle_fits import OracleFile, fit_oracle_files
 from cqp_env.runs.runner import RunTask, read_csv
 from cqp_env.scenarios import Scenario, cut_mapping, load_scenario
 from cqp_env.core.storage import write_text_atomic
-from cqp_env.online.scenario_frames import StandInWarning
 from cqp_env.online.scenario_frames import ScenarioFrames, results_cache_dir
-from cqp_env.oracle import current_oracle_file, write_oracle_file
-# torch is imported inside the oracle worker: it takes seconds to load and `cqp-env --help` must not pay for it
 
 WORLDS = "evaluation"
 
@@ -91,34 +84,12 @@ def prepare_worlds(scenarios, seeds, out):
 ORACLE_LOSS = "thesis"  # the oracle is fitted from ground truth: its Θ and accuracy do not depend on the loss
 
 
-def _fit_oracle(job) -> str:
-    """Worker: the oracle file of one cut scenario and run seed (one thread for torch and BLAS)."""
-    import torch
-
-    scenario, seed, out, budget = job
-    torch.set_num_threads(1)
-    path = oracle_file(out, scenario, seed)
-    with threadpool_limits(limits=1), warnings.catch_warnings():
-        warnings.simplefilter("ignore", StandInWarning)  # the main process has told the user while preparing
-        write_oracle_file(path, scenario, seed, {"loss": ORACLE_LOSS}, cache_dir=results_cache_dir(out),
-                          budget=budget, progress=False)
-    return str(path)
-
-
-def fit_oracles(scenarios, seeds, out, budget, workers: int = 2, progress: bool = True):
-    """The oracle of every cut scenario and run seed that has none yet, on `workers` processes."""
-    jobs = [(s, int(k), str(out), budget) for s in scenarios for k in seeds
-            if not current_oracle_file(oracle_file(out, s, k), s, k, {"loss": ORACLE_LOSS}, results_cache_dir(out), budget)]
-    with tqdm(total=len(jobs), desc="oracles", unit="fit", disable=not progress) as bar:
-        if workers == 1:
-            for job in jobs:
-                _fit_oracle(job)
-                bar.update()
-            return
-        context = multiprocessing.get_context("forkserver")
-        with ProcessPoolExecutor(int(workers), mp_context=context) as pool:
-            for _ in pool.map(_fit_oracle, jobs):
-                bar.update()
+def fit_oracles(scenarios, seeds, out, budget, backend: str = "local", workers: int = 2, address: str | None = None,
+                progress: bool = True):
+    """The oracle of every cut scenario and run seed that has none yet, on the backend (cqp_env.runs.oracle_fits)."""
+    oracles = [OracleFile(oracle_file(out, s, k), s, int(k), results_cache_dir(out), budget, {"loss": ORACLE_LOSS})
+               for s in scenarios for k in seeds]
+    fit_oracle_files([o for o in oracles if not o.current()], backend, workers, address, progress)
 
 
 def read_oracles(scenario: Scenario, seeds, out) -> list:
