@@ -8,7 +8,9 @@ with 95 % intervals over run seeds; the per-world numbers go to `--json`.
     .venv/bin/python benchmarks/headroom.py scenarios/drive_0093.yaml --worlds evaluation --seeds 0 1 2 3 4 \
         --frames 30 --json out/headroom_0093.json
 
-Frames are prepared through the perception cache (`--cache`), as the env prepares them.
+Frames are prepared through the perception cache (`--cache`), as the env prepares them. The evaluation table of
+docs/domain_shift.md is the experiment `headroom` (cqp_env/experiments/headroom.py, whose scoring this uses);
+this script runs the same study on any scenario (the dusk ladder's severity 1.0 there).
 """
 from __future__ import annotations
 
@@ -16,39 +18,15 @@ import argparse
 import json
 from pathlib import Path
 
-import numpy as np
 import yaml
 
 from cqp_env.commands import scenario_for_run
-from cqp_env.crf import solve_relaxed
+from cqp_env.core.metrics import student_interval
+from cqp_env.experiments.headroom import segment_scores
 from cqp_env.online.env import SegmentationStream
-from cqp_env.core.metrics import frame_metrics, student_interval
 from cqp_env.oracle import OracleBudget, scenario_oracles
 from cqp_env.scenarios import derived_mapping
 from cqp_env.core.storage import write_text_atomic
-
-METHODS = ("plda", "unary", "cqp")
-
-
-def segment_scores(env):
-    """{segment: {method: (mean macro F1, mean accuracy) over its frames}} for the env's stream at Θ = 1."""
-    stream, options = env.scenario_frames, env.options
-    out, first = {}, 0
-    for segment in env.scenario.segments:
-        per_frame = {method: [] for method in METHODS}
-        for index in range(first, first + segment.frames):
-            frame = stream.frame(index)
-            problem = frame.problem
-            labels = {"plda": problem.plda.argmax(1), "unary": problem.unary.argmax(1),
-                      "cqp": solve_relaxed(problem, np.ones(21), pairwise=options.pairwise,
-                                           max_iter=options.iterations).labels}
-            for method, predicted in labels.items():
-                metrics = frame_metrics(problem, predicted, frame.pixel_labels)
-                per_frame[method].append((metrics["macro_f1"], metrics["accuracy"]))
-        first += segment.frames
-        out[segment.name] = {method: tuple(np.nanmean(np.array(values), axis=0).tolist())
-                             for method, values in per_frame.items()}
-    return out
 
 
 def main():

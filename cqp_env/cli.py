@@ -1,4 +1,5 @@
-"""The `cqp-env` command: one sub-command per module of `cqp_env.commands`, each with `--help`."""
+"""The `cqp-env` command: one sub-command per module of `cqp_env.commands` (and `experiment`, of
+`cqp_env.experiments`), each with `--help`."""
 from __future__ import annotations
 
 import argparse
@@ -12,6 +13,7 @@ import learners
 from cqp_env.commands import unknown_options_message
 from cqp_env.commands import (compare, contest, demo, oracle, prepare, report, reproduce, run, sweep, synth, train,
                               train_fcn, tune_learners, tune_loss)
+from cqp_env.experiments import command as experiment
 from cqp_env.sources.spec import KITTI_ROOT_VARIABLE
 from cqp_env.core.workers import raise_interrupt
 
@@ -31,6 +33,7 @@ COMMANDS = {
     "compare": compare,
     "tune-loss": tune_loss,
     "tune-learners": tune_learners,
+    "experiment": experiment,
 }
 
 

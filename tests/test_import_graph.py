@@ -2,7 +2,7 @@
 (docs/design.md "Layers"), as the packages of cqp_env/ show it:
 
 core → sources → perception → crf → scenarios → online → oracle, wrappers → runs → testing, reproduce
-→ commands, cli; the crf imports nothing of perception and `learners` nothing of cqp_env.
+→ commands → experiments → cli; the crf imports nothing of perception and `learners` nothing of cqp_env.
 Run this file (`python tests/test_import_graph.py`) to print the modules layer by layer.
 """
 import ast
@@ -15,7 +15,7 @@ REPO = Path(__file__).resolve().parent.parent
 # The order of docs/design.md "Layers", bottom first, one package per layer (a module belongs to the longest prefix that names it):
 # core (classes, problem, storage, metrics, palette, workers), the crf with its named losses (crf.loss_file), online (the
 # env, the scenario's frames, run keys), runs (runner, report and its plots' style, the tuning searches, learner specs), reproduce
-# (the thesis's tables and figures, by chapter).
+# (the thesis's tables and figures, by chapter), experiments (the studies of docs/ by name, which run the commands).
 LAYERS = (
     ("cqp_env", "cqp_env.core"),
     ("cqp_env.sources",),
@@ -26,7 +26,9 @@ LAYERS = (
     ("cqp_env.oracle", "cqp_env.wrappers"),
     ("cqp_env.runs",),
     ("cqp_env.testing", "cqp_env.reproduce"),
-    ("cqp_env.commands", "cqp_env.cli"),
+    ("cqp_env.commands",),
+    ("cqp_env.experiments",),
+    ("cqp_env.cli",),
 )
 
 

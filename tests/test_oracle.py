@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from cqp_env.cli import main
+from cqp_env.experiments import flagship
 from cqp_env.crf import LossWeights, random_problem, solve_relaxed
 from cqp_env.core.metrics import frame_metrics
 from cqp_env.oracle import (OracleBudget, class_weights, fit_oracle, loss_oracle, mean_env_loss, score, surrogate,
@@ -137,18 +138,7 @@ def test_worlds_from_a_range_are_those_a_run_of_the_same_seed_streams(scenario, 
     np.testing.assert_allclose(frozen, sum((s["frame_accuracy"]["frozen"] for s in result["segments"]), []), rtol=1e-12)
 
 
-def flagship_benchmark():
-    import importlib.util
-    from pathlib import Path
-
-    spec = importlib.util.spec_from_file_location("flagship", Path(__file__).parents[1] / "benchmarks" / "flagship.py")
-    flagship = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(flagship)
-    return flagship
-
-
 def test_the_flagship_table_is_the_runs_and_oracle_files_over_the_recovery_window(tmp_path, tiny_scenario_file):
-    flagship = flagship_benchmark()
     scenario = tiny_scenario_file(learners=["frozen", "adagrad"], seeds=[0, 1, 2], recovery_frames=2)
     out = tmp_path / "out"
     for seed in (0, 1, 2):
@@ -176,14 +166,13 @@ def test_the_flagship_table_is_the_runs_and_oracle_files_over_the_recovery_windo
 def test_the_flagship_run_gives_every_tuned_learner_and_the_oracle_and_resumes(tmp_path, tiny_scenario_file):
     from cqp_env.runs.learner_specs import tuned_specs
 
-    flagship = flagship_benchmark()
     switch = tiny_scenario_file(recovery_frames=2)
     budget = ("--budget", "steps=5", "--budget", "restarts=0", "--budget", "fit_frames=2", "--budget", "batch=2")
-    folder, = flagship.run_flagship(tmp_path / "out", 3, [0], losses=("thesis",), switch=switch, oracle_options=budget)
+    folder = flagship.run_flagship(tmp_path / "out", 3, [0], ("thesis",), switch, oracle_options=budget)["thesis"]
     files = sorted(p.name for p in (folder / "flagship_3.evaluation").glob("*.json"))
     assert len(files) == 1 + len(tuned_specs("thesis")) + 1 and "oracle__loss=thesis__seed0.json" in files
     before = {p: p.stat().st_mtime_ns for p in folder.rglob("*.json")}
-    flagship.run_flagship(tmp_path / "out", 3, [0], losses=("thesis",), switch=switch, oracle_options=budget)
+    flagship.run_flagship(tmp_path / "out", 3, [0], ("thesis",), switch, oracle_options=budget)
     assert {p: p.stat().st_mtime_ns for p in folder.rglob("*.json")} == before   # read back, not rerun
 
 

@@ -1,60 +1,72 @@
 """The flagship switch's three questions from finished runs and oracle files: is there headroom after the switch,
-does the loss point towards it, do the learners take it?
+does the loss point towards it, do the learners take it? (docs/domain_shift.md, "The flagship switch")
 
-With `--run OUT` it first runs the switch (scenarios/drive_0093_to_0071.yaml cut to `--frames` per segment) on
-evaluation worlds under each loss, every learner at the spec `cqp-env tune-learners` chose for it under that loss,
-and fits the oracle, as `cqp-env run` and `cqp-env oracle` do (resumable: finished runs and oracle files are
-kept); then, or given results folders (one per loss, each holding every learner and the oracle files of the same
-scenario and seeds), it prints over the recovery window after the switch (the frames the report's `recovery`
-averages): the frozen Θ, the hindsight oracle and the loss oracle, and for each learner its recovery, its gain over
-the frozen Θ paired by run key with its verdict (core.paired: δ = 0.01, Holm over the learners of a loss) and the
-share of the oracle's headroom that gain is.
-
-    .venv/bin/python benchmarks/flagship.py --run out/flagship --frames 60 --seeds 0 1 2 3 4 --json flagship.json
-    .venv/bin/python benchmarks/flagship.py out/flagship/thesis out/flagship/tuned      # the tables again
-
-Every level is the mean ± 95 % CI (t) over seeds (the values below three), unpaired; gains are paired by run key.
+It runs the switch (scenarios/drive_0093_to_0071.yaml cut to `frames` per segment) on evaluation worlds under
+each loss, every learner at the spec `cqp-env tune-learners` chose for it under that loss, and fits the oracle,
+with `cqp-env run` and `cqp-env oracle` (resumable: finished runs and oracle files are kept); then, over the
+recovery window after the switch (the frames the report's `recovery` averages), it gives the frozen Θ, the
+hindsight oracle and the loss oracle, and for each learner its recovery, its gain over the frozen Θ paired by run
+key with its verdict (core.paired: δ = 0.01, Holm over the learners of a loss) and the share of the oracle's
+headroom that gain is. Every level is the mean ± 95 % CI (t) over seeds (the values below three), unpaired.
 """
 from __future__ import annotations
 
-import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 import yaml
 
-from cqp_env.cli import main as cqp_env
 from cqp_env.core.metrics import format_interval, interval_label
 from cqp_env.core.paired import (DIFFERENCE_LABEL, Decision, decide_family, decided_count, difference_cell,
                                  pair_runs)
 from cqp_env.core.storage import write_text_atomic
+from cqp_env.experiments.product import cqp_env_command
 from cqp_env.oracle import oracle_frame_accuracy
 from cqp_env.runs.learner_specs import tuned_specs
 from cqp_env.runs.report import collect, collect_oracles
-from cqp_env.scenarios import derived_mapping
+from cqp_env.scenarios import derived_mapping, scenario_path
 
-SWITCH = Path(__file__).resolve().parents[1] / "scenarios" / "drive_0093_to_0071.yaml"
+SUMMARY = "the drive_0093 → drive_0071 switch: headroom, the loss oracle, every tuned learner's paired gain"
+PAGE = "docs/domain_shift.md"
 DELTA = 0.01  # one point of recovery: what a verdict calls equivalent
+WORLDS = "evaluation"  # of scenarios.WORLD_RANGES: every reported result is on evaluation worlds (docs/design.md)
+PARAMETERS = {
+    "full": {"scenario": "drive_0093_to_0071", "frames": 60, "seeds": [0, 1, 2, 3, 4], "worlds": WORLDS,
+             "losses": ["thesis", "tuned"], "learners": None, "oracle_budget": []},
+    "quick": {"scenario": "drive_0093_to_0071", "frames": 3, "seeds": [0], "worlds": WORLDS, "losses": ["thesis"],
+              "learners": ["adagrad"], "oracle_budget": ["steps=5", "restarts=0", "fit_frames=2", "batch=2"]},
+}
 
 
-def run_flagship(out, frames: int, seeds, losses=("thesis", "tuned"), switch=SWITCH, oracle_options=()) -> list:
-    """Run every learner and fit the oracle on the switch cut to `frames` per segment, one folder per loss
-    (OUT/<loss>); returns the folders. Each step resumes what an interrupted call left."""
+def run(parameters: dict, workdir: Path) -> dict:
+    """{"parameters", "losses": {loss: loss_summary}} of the switch run into `workdir` (resumed where it stopped)."""
+    p = parameters
+    folders = run_flagship(workdir, p["frames"], p["seeds"], p["losses"], scenario_path(p["scenario"]), p["worlds"],
+                           p["learners"], [f"--budget={b}" for b in p["oracle_budget"]])
+    return {"parameters": parameters, "losses": {loss: loss_summary(folder) for loss, folder in folders.items()}}
+
+
+def blocks(data: dict) -> dict:
+    """The headroom and learners' tables of every loss."""
+    return {"tables": markdown(data["losses"])}
+
+
+def run_flagship(out, frames: int, seeds, losses, switch, worlds=WORLDS, names=None, oracle_options=()) -> dict:
+    """Run every learner (those of `names` only, when given) and fit the oracle on the switch cut to `frames` per
+    segment, one folder per loss (OUT/<loss>); returns {loss: folder}. Each step resumes what an interrupted call
+    left."""
     out = Path(out)
     mapping = derived_mapping(switch, name=f"flagship_{frames}")
     for segment in mapping["segments"]:
         segment["frames"] = frames
     scenario = write_text_atomic(out / f"flagship_{frames}.yaml", yaml.safe_dump(mapping, sort_keys=False))
-    common = ["--worlds", "evaluation", "--seeds", *map(str, seeds), "--cache", str(out / ".cache")]
-    folders = []
+    common = ["--worlds", worlds, "--seeds", *map(str, seeds), "--cache", str(out / ".cache")]
+    folders = {}
     for loss in losses:
-        folder = out / loss
-        learners = ["frozen", *tuned_specs(loss).values()]
+        folder = folders[loss] = out / loss
+        learners = ["frozen", *(spec for name, spec in tuned_specs(loss).items() if names is None or name in names)]
         for command in (["run", str(scenario), "--learners", *learners], ["oracle", str(scenario), *oracle_options]):
-            if cqp_env([*command, *common, "--set", f"loss={loss}", "--out", str(folder)]) != 0:
-                raise SystemExit(f"cqp-env {command[0]} failed under loss {loss}")
-        folders.append(folder)
+            cqp_env_command([*command, *common, "--set", f"loss={loss}", "--out", str(folder)])
     return folders
 
 
@@ -143,24 +155,3 @@ def _gain_cells(row: dict) -> list:
         return ["baseline", "—"]
     decision = row["decision"]
     return [difference_cell(Decision(**decision)), f"{100 * row['share']:.0f} %"]
-
-
-def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("results", nargs="*", help="results folders, one per loss")
-    parser.add_argument("--run", metavar="OUT", help="first run the switch and its oracles into OUT/<loss>")
-    parser.add_argument("--frames", type=int, default=60, help="with --run: frames per segment (default 60)")
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4], help="with --run: run seeds")
-    parser.add_argument("--json", help="write the per-seed numbers here")
-    args = parser.parse_args(argv)
-    folders = run_flagship(args.run, args.frames, args.seeds) if args.run else args.results
-    if not folders:
-        parser.error("give results folders or --run OUT")
-    summaries = {summary["loss"]: summary for summary in map(loss_summary, folders)}
-    print(markdown(summaries))
-    if args.json:
-        write_text_atomic(args.json, json.dumps(summaries, indent=1))
-
-
-if __name__ == "__main__":
-    main()
