@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 # torch is pinned to the CPU build this machine ships; a bare `torch` would pull a CUDA build.
 TORCH  := torch==2.13.0
 
-.PHONY: demo test setup lock clean
+.PHONY: demo test timings setup lock clean
 
 setup: $(STAMP)
 
@@ -38,6 +38,13 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest -n 2 -q
+
+# The timing suite (benchmarks/timings/, pytest-benchmark in this venv: it never builds an environment), its
+# results stored in docs/results/timings.json with the load beside every figure, and their page written from them.
+timings: $(STAMP)
+	$(PY) -m pytest benchmarks/timings -p no:xdist -p no:cacheprovider -q --benchmark-only \
+	  --benchmark-json=docs/results/timings.json
+	$(PY) benchmarks/timings/page.py docs/results/timings.json
 
 clean:
 	rm -rf $(VENV) .pytest_cache

@@ -1,8 +1,10 @@
 """Pages that cannot drift: every generated block of docs/ is what its experiment writes from its stored data
 (a hand edit or a changed template fails), and every experiment's quick variant, run now, gives its stored quick
 result (a change in the code that computes it fails). `cqp-env experiment NAME --render` / `--quick` refresh them
-when a change is meant."""
+when a change is meant; the timing suite's page is held to its stored results the same way."""
 import difflib
+import importlib.util
+import json
 
 import pytest
 
@@ -32,3 +34,12 @@ def test_the_quick_variant_gives_its_stored_result(name, tmp_path):
     found = study.differences(stored, fresh)
     assert not found, (f"experiment {name} --quick no longer gives {study.data_path(name, quick=True).name} "
                        f"(`cqp-env experiment {name} --quick` stores the new one):\n" + "\n".join(found[:20]))
+
+
+def test_the_timings_page_is_the_suites_stored_results():
+    spec = importlib.util.spec_from_file_location("timings_page", REPO / "benchmarks" / "timings" / "page.py")
+    page = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(page)
+    stored = page.RESULTS / "timings.json"
+    assert page.page(json.loads(stored.read_text())) == stored.with_suffix(".md").read_text(), \
+        "docs/results/timings.md differs from timings.json (`python benchmarks/timings/page.py` rewrites it)"
