@@ -37,36 +37,37 @@ BEFORE_CALIBRATION = {"0071": "0.792 → 0.910 (+0.118)", "0095": "0.896 → 0.9
 
 
 def run(parameters: dict, workdir: Path) -> dict:
-    """{"parameters", "drives": {drive: [per world: {"seed", "world_seeds", "scores": {method: [F1, accuracy]}}]},
-    "before_calibration"} of every drive's scenario cut to `frames`, frames prepared through workdir/.cache."""
+    """{"parameters", "drives": {drive: per world (`scenario_worlds`)}, "before_calibration"} of every drive's
+    scenario cut to `frames`, frames prepared through workdir/.cache."""
     p, workdir = parameters, Path(workdir)
-    drives = {drive: drive_worlds(cut(drive, p["frames"], workdir), p, workdir) for drive in p["drives"]}
+    drives = {drive: scenario_worlds(cut(f"drive_{drive}", p["frames"], workdir), p, workdir) for drive in p["drives"]}
     return {"parameters": parameters, "drives": drives,
             "before_calibration": {drive: BEFORE_CALIBRATION[drive] for drive in p["drives"]}}
 
 
-def cut(drive: str, frames: int, workdir: Path) -> Path:
-    """The drive's shipped scenario with its one segment cut to `frames`, written into `workdir`."""
-    mapping = derived_mapping(scenario_path(f"drive_{drive}"), name=f"drive_{drive}_{frames}f")
+def cut(name: str, frames: int, workdir: Path) -> Path:
+    """The shipped scenario `name` with every segment cut to `frames`, written into `workdir`."""
+    mapping = derived_mapping(scenario_path(name), name=f"{name}_{frames}f")
     for segment in mapping["segments"]:
         segment["frames"] = frames
     return write_text_atomic(workdir / f"{mapping['name']}.yaml", yaml.safe_dump(mapping, sort_keys=False))
 
 
-def drive_worlds(source: Path, p: dict, workdir: Path) -> list:
-    """One entry per run seed (one world each): the methods' scores over the segment's frames and the oracle's."""
+def scenario_worlds(source: Path, p: dict, workdir: Path) -> list:
+    """One entry per run seed (one world per segment): {"seed", "world_seeds", "segments": {segment: {method:
+    [macro F1, accuracy]}}}, the oracle's among the methods."""
     budget = OracleBudget(steps=p["oracle_steps"], restarts=p["oracle_restarts"])
     worlds = []
     for seed in p["seeds"]:
         scenario = scenario_for_run(source, seed, p["worlds"], workdir)
         env = SegmentationStream(scenario, cache_dir=workdir / ".cache")
         env.reset(seed=seed)
-        (scores,) = segment_scores(env).values()
-        (oracle,) = scenario_oracles(scenario, seed=seed, cache_dir=workdir / ".cache", budget=budget,
-                                     progress=False)["segments"]
-        scores["oracle"] = [oracle["oracle"]["macro_f1"], oracle["oracle"]["accuracy"]]
+        segments = segment_scores(env)
+        oracles = scenario_oracles(scenario, seed=seed, cache_dir=workdir / ".cache", budget=budget, progress=False)
+        for segment in oracles["segments"]:
+            segments[segment["name"]]["oracle"] = [segment["oracle"]["macro_f1"], segment["oracle"]["accuracy"]]
         worlds.append({"seed": seed, "world_seeds": [int(s) for s in env.scenario_frames.world_seeds],
-                       "scores": scores})
+                       "segments": segments})
     return worlds
 
 
@@ -100,7 +101,7 @@ def blocks(data: dict) -> dict:
              "fused unary accuracy | CQP accuracy | oracle accuracy | headroom | old world: CQP accuracy → oracle "
              "(headroom) |", "|" + "---|" * 11]
     for drive, worlds in data["drives"].items():
-        scores = {m: np.array([w["scores"][m] for w in worlds]) for m in (*METHODS, "oracle")}
+        scores = method_scores(worlds)
         thesis = TABLE_4_2.get(drive)
         cells = [format_interval(scores[m][:, 0]) for m in METHODS]
         cells.append(f"{thesis['f1'][0]:.3f}" if thesis else "—")
@@ -108,3 +109,11 @@ def blocks(data: dict) -> dict:
         cells.append(format_interval(scores["oracle"][:, 1] - scores["cqp"][:, 1], signed=True))
         lines.append(f"| {drive} | " + " | ".join(cells) + f" | {data['before_calibration'][drive]} |")
     return {"evaluation": "\n".join(lines)}
+
+
+def method_scores(worlds: list, segment: str | None = None) -> dict:
+    """{method: array (worlds × [macro F1, accuracy])} of one segment (the only one when not named)."""
+    def scores(world):
+        return world["segments"][segment] if segment else next(iter(world["segments"].values()))
+
+    return {m: np.array([scores(w)[m] for w in worlds]) for m in (*METHODS, "oracle")}

@@ -3,11 +3,12 @@ from __future__ import annotations
 
 import difflib
 
-from cqp_env.experiments import flagship, headroom
+from cqp_env.experiments import dusk_headroom, flagship, headroom
 
 EXPERIMENTS = {
     "flagship": flagship,
     "headroom": headroom,
+    "dusk-headroom": dusk_headroom,
 }
 
 # name -> (page, what it records): written by a study of an older world or pipeline version, kept as it was and
