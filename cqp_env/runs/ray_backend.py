@@ -4,7 +4,9 @@ Every input travels as an argument or an object and every result comes back as a
 prepared by a remote task that returns the files, which the driver writes into its frames cache and puts into the
 object store once per frame set (the primary copy on the driver's node, so a lost worker node loses nothing the
 jobs need); a job's worker writes the frames it reads into its node cache, computes, and returns its result, which
-the driver lands (writes into --out). A frame set's object is dropped when the last job reading it has landed.
+the driver lands (writes into --out). Jobs go out a world at a time, at most two per cluster CPU ahead, a frame set
+put when its first job goes and dropped when the last job reading it has landed, so the store holds the frames of
+the worlds being run, not of the whole sweep.
 
 Faults: a task on a node that dies is retried elsewhere (`RETRIES`: max_retries=3 for system failures,
 retry_exceptions=False), and since only the driver writes, once, as each result arrives, every result lands
@@ -89,7 +91,10 @@ class _Schedule:
         self.objects, self.sizes = {}, {}  # (cache, frame set) -> its object in the store, its bytes
         self.pending = {}  # ObjectRef -> ("prepare", key) | ("job", job)
         self.held = self.peak = self.prepared = 0
-        self.waiting = list(self.jobs)
+        self.on_driver = set()  # frame sets whose files are in the driver's cache
+        first = {}  # the jobs of one world side by side, so that its frame sets are held while they run only
+        self.waiting = sorted(self.jobs, key=lambda job: first.setdefault(tuple(self.needs[id(job)]), len(first)))
+        self.limit = max(2, 2 * int(ray.cluster_resources().get("CPU", 1)))  # jobs sent ahead of free CPUs
         imports = sorted({item for job in self.jobs for item in job.imports})
         self.policies = shipped_policies.ship(imports)
         self.remote_job = ray.remote(num_cpus=1, **RETRIES)(_remote_job)
@@ -104,7 +109,7 @@ class _Schedule:
                     self.pending[prepare.remote(key[1], self.digest)] = ("prepare", key)
                     self._grow(1)
                 else:
-                    self._put(key, paths)
+                    self.on_driver.add(key)
             self._submit()
             while self.pending:
                 ready, _ = ray.wait(list(self.pending), num_returns=1)
@@ -113,11 +118,11 @@ class _Schedule:
                 if kind == "prepare":
                     frame_sets.land_files(item[0], value)
                     self.prepared += 1
-                    self._put(item, frame_sets.cached_files(item[1], item[0]))
-                    self._submit()
+                    self.on_driver.add(item)
                 else:
                     item.land(value)
                     self._release(item)
+                self._submit()
                 if self.bar is not None:
                     self.bar.update()
         except BaseException:  # Ctrl-C, SIGTERM or a failed job: stop the remote tasks still going
@@ -146,15 +151,21 @@ class _Schedule:
         self.peak = max(self.peak, self.held)
 
     def _submit(self):
-        """Send every waiting job whose frame sets are all in the object store."""
+        """Send waiting jobs, in order, whose frame sets are all in the driver's cache, while fewer than `limit` jobs
+        are out; a frame set is put into the object store when its first job is sent."""
+        out = sum(kind == "job" for kind, _ in self.pending.values())
         still = []
         for job in self.waiting:
             keys = self.needs[id(job)]
-            if all(key in self.objects for key in keys):
-                refs = [self.objects[key] for key in keys]
-                self.pending[self.remote_job.remote(job.work, self.digest, self.policies, *refs)] = ("job", job)
-            else:
+            if out >= self.limit or not all(key in self.objects or key in self.on_driver for key in keys):
                 still.append(job)
+                continue
+            for key in keys:
+                if key not in self.objects:
+                    self._put(key, frame_sets.cached_files(key[1], key[0]))
+            refs = [self.objects[key] for key in keys]
+            self.pending[self.remote_job.remote(job.work, self.digest, self.policies, *refs)] = ("job", job)
+            out += 1
         self.waiting = still
 
     def _release(self, job):
