@@ -3,9 +3,10 @@ from __future__ import annotations
 
 import difflib
 
-from cqp_env.experiments import dusk_headroom, flagship, headroom
+from cqp_env.experiments import dusk_headroom, flagship, headroom, learners_switch
 
 EXPERIMENTS = {
+    "learners": learners_switch,
     "flagship": flagship,
     "headroom": headroom,
     "dusk-headroom": dusk_headroom,
