@@ -1,0 +1,44 @@
+"""The KITTI I/O (docs/kitti_io.md, "Throughput"): the real object frames read, and a simulated drive of two
+frames, written in the raw layout beforehand, read back with RawDrive."""
+import pytest
+
+from cqp_env.sources import ObjectDataset, RawDrive
+
+from test_perception import KITTI_OBJECT
+
+FRAMES = 2
+
+
+class Replay:
+    """Frames simulated beforehand, served with a drive's interface: the writer's own cost is timed."""
+
+    def __init__(self, calibration, frames):
+        self.calibration, self.frames = calibration, frames
+
+    def frame(self, index):
+        return self.frames[index]
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory):
+    """A simulated drive of FRAMES frames written in the raw layout; its folder."""
+    from cqp_env.sources.synthetic import SyntheticDrive  # open3d: the simulated world's ray casting
+    from cqp_env.sources.synthetic.writer import RawDriveWriter, drive_id
+
+    drive = SyntheticDrive("urban-traffic", seed=0)
+    replay = Replay(drive.calibration, [drive.frame(i) for i in range(FRAMES)])
+    writer = RawDriveWriter(replay, tmp_path_factory.mktemp("drive"), drive_id("urban-traffic", 0))
+    writer.write(FRAMES, progress=False)
+    return writer.path
+
+
+def test_read_object_frame(timed):
+    if not KITTI_OBJECT.exists():
+        pytest.skip(f"{KITTI_OBJECT}: the real KITTI object frames are absent")
+    data = ObjectDataset(KITTI_OBJECT)
+    timed.pedantic(lambda: [data.frame(i) for i in range(len(data))], rounds=3)
+
+
+def test_read_raw_drive(timed, written):
+    """Every frame of the written drive read back, labels included."""
+    timed.pedantic(lambda: list(RawDrive(written)), rounds=3)
