@@ -24,6 +24,8 @@ RECORDS = {
                                      "the world calibrated against real KITTI, knobs K1–K3, attempts 1–3"),
     "world-calibration-2026-12-24": ("docs/results/2026-12-24-world-calibration.md",
                                      "the world calibrated further (K4, K5), attempts 5–9, the classifiers retrained"),
+    "tuned-loss-heldout-2026-12-15": ("docs/loss_tuning.md", "the tuned loss against thesis and the frozen Θ on held-out "
+                                      "training worlds of world version 1"),
     "flagship-2026-12-24": ("docs/results/2026-12-24-flagship/flagship.md",
                             "the flagship's tables as printed before verdicts (its data: experiment flagship)"),
 }
