@@ -262,7 +262,10 @@ def plot_contest(result: Standing, path) -> None:
     ax.set_xticks(range(len(names)), [f"{n}\n{result.decisions[n].verdict} (n = {result.decisions[n].n})"
                                       for n in names], fontsize=8)
     ax.set_ylabel(f"{c.metric}: learner − {c.baseline} (points)")
-    ax.set_title(f"{c.scenario.name}: per-world differences, {c.worlds} worlds", fontsize=10)
+    adjusted = (f"Holm over {len(names)} learners" if len(names) > 1 else "one comparison") + (
+        f", sequential boundary over n ≤ {result.max_worlds}" if result.sequential else "")
+    ax.set_title(f"{c.scenario.name}: per-world differences, {c.worlds} worlds; the plain interval drawn, "
+                 f"verdicts at α = {c.alpha} after {adjusted}", fontsize=9)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     with atomic_open(path) as handle:
