@@ -13,7 +13,8 @@ on the frames it is scored on, by design: a hindsight bound, not a learner.
 `loss_oracle` runs the same descent on the env's loss (its weights, pairwise form and iterations; the
 mean of the per-frame loss the env reports) from Θ = 1 alone. Beside the oracle it tells "the loss points
 the wrong way" (its accuracy below the frozen Θ's) from "the learner does not follow the loss" (a learner
-below it).
+below it). `segment_signal` adds the segment's signal quality (cqp_env.signal_quality): the references
+against ground truth, the loss oracle's share of the headroom and how well the loss ranks Θs by accuracy.
 
 Segment scores are means over frames of the per-frame scores of cqp_env.core.metrics (size-weighted
 superpixels, or pixels where label images exist), as run summaries average them. The default budget
@@ -42,6 +43,7 @@ from cqp_env.online.env import SegmentationStream
 from cqp_env.core.metrics import scores
 from cqp_env.core.storage import keyed_result, write_text_atomic
 from cqp_env.online.run_key import run_key
+from cqp_env.signal_quality import LINE_POINTS, headroom_share, rank_agreement, reference_quality, sample_thetas
 
 
 @dataclass(frozen=True)
@@ -68,10 +70,11 @@ class OracleBudget:
                 raise ValueError(f"OracleBudget.{name} must be a finite number ≥ 0 (lr > 0), got {value!r}")
 
     def ticks(self, frames: int) -> int:
-        """Progress ticks of fit_oracle and loss_oracle together on a segment of `frames` frames."""
+        """Progress ticks of fit_oracle, loss_oracle and loss_ranking together on a segment of `frames` frames."""
         descents, scorings = self.restarts + 2, self.restarts + 3  # + the loss oracle; + Θ = 1
         checkpoints = -(-self.steps // max(1, self.steps // self.checkpoints))
-        fitted = (self.restarts + 1) * checkpoints * min(frames, self.fit_frames)
+        ranked = LINE_POINTS * (self.restarts + 1)  # the Θs signal_quality.sample_thetas draws
+        fitted = ((self.restarts + 1) * checkpoints + ranked) * min(frames, self.fit_frames)
         return descents * self.steps + scorings * frames + fitted
 
 
@@ -214,6 +217,30 @@ def loss_oracle(problems, weights: LossWeights | None = None, truth=None, *, pai
                      mean_env_loss(problems, theta, weights, pairwise, iterations, grad=False))
 
 
+def loss_ranking(problems, oracle_theta, weights: LossWeights, truth=None, *, pairwise="constant", iterations=25,
+                 budget=None, seed=0, bar=None) -> dict:
+    """How well the env's loss ranks Θs by accuracy: Spearman's ρ (signal_quality.rank_agreement) over the Θs of
+    signal_quality.sample_thetas (budget.restarts perturbations of budget.spread around each line point),
+    each scored and its loss taken on the oracle's fitted frames."""
+    budget = budget or OracleBudget()
+    chosen = fit_subset(len(problems), budget.fit_frames)
+    fitted = [problems[i] for i in chosen]
+    fitted_truth = None if truth is None else [truth[i] for i in chosen]
+    thetas = sample_thetas(initial_theta(), oracle_theta, budget.restarts, budget.spread, np.random.default_rng(seed))
+    losses = [mean_env_loss(fitted, theta, weights, pairwise, iterations, grad=False) for theta in thetas]
+    accuracies = [score(fitted, theta, fitted_truth, pairwise, iterations, bar)[0] for theta in thetas]
+    return {"thetas": len(thetas), "frames": len(fitted), "spearman": rank_agreement(losses, accuracies)}
+
+
+def segment_signal(problems, oracle: OracleFit, local: OracleFit, weights: LossWeights, truth=None, **ranking) -> dict:
+    """A segment's signal quality (docs/oracle.md): its references against ground truth, the loss oracle's share
+    of the headroom and the loss's ranking of Θs (`loss_ranking`, which takes `ranking`'s keywords)."""
+    truth = [class_weights(p) for p in problems] if truth is None else truth
+    return {"references": reference_quality(problems, truth),
+            "headroom_share": headroom_share(oracle.frozen.accuracy, oracle.accuracy, local.accuracy),
+            "ranking": loss_ranking(problems, oracle.theta, weights, truth, **ranking)}
+
+
 def fit_subset(n: int, count: int) -> np.ndarray:
     """`count` evenly spaced indices of n frames (all of them when n ≤ count)."""
     if n <= count:
@@ -279,6 +306,8 @@ def scenario_oracles(scenario, seed=0, env_options=None, cache_dir=None, budget=
                 bar.update()
             oracle = fit_oracle(problems, truth, budget=budget, seed=(int(seed), k), bar=bar, **solver)
             local = loss_oracle(problems, weights, truth, budget=budget, seed=(int(seed), k), bar=bar, **solver)
+            signal = segment_signal(problems, oracle, local, weights, truth, budget=budget, seed=(int(seed), k, 1),
+                                    bar=bar, **solver)
         segments.append({
             "name": segment.name, "frames": segment.frames, "world_seed": int(frames.world_seeds[k]),
             "frame_accuracy": {"oracle": oracle.frame_accuracy, "frozen": oracle.frozen.frame_accuracy,
@@ -290,6 +319,7 @@ def scenario_oracles(scenario, seed=0, env_options=None, cache_dir=None, budget=
                        "surrogate": oracle.objective, "restarts": oracle.restarts},
             "loss_oracle": {"accuracy": local.accuracy, "macro_f1": local.macro_f1, "theta": local.theta.tolist(),
                             "loss": local.objective},
+            "signal": signal,
         })
     return {"scenario": scenario.name, "seed": int(seed), "key": key, "env_overrides": dict(env_options or {}),
             "env_options": dataclasses.asdict(options), "budget": dataclasses.asdict(budget),

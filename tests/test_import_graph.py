@@ -1,7 +1,7 @@
 """The package's import graph (every import, at module level or inside a function) goes one way
 (docs/design.md "Layers"), as the packages of cqp_env/ show it:
 
-core → sources → perception → crf → scenarios → online → oracle, wrappers → runs → testing, reproduce
+core → sources → perception → crf → scenarios → online → oracle, signal_quality, wrappers → runs → testing, reproduce
 → commands → experiments → cli; the crf imports nothing of perception and `learners` nothing of cqp_env.
 Run this file (`python tests/test_import_graph.py`) to print the modules layer by layer.
 """
@@ -23,7 +23,7 @@ LAYERS = (
     ("cqp_env.crf",),
     ("cqp_env.scenarios",),
     ("cqp_env.online",),
-    ("cqp_env.oracle", "cqp_env.wrappers"),
+    ("cqp_env.oracle", "cqp_env.signal_quality", "cqp_env.wrappers"),
     ("cqp_env.runs",),
     ("cqp_env.testing", "cqp_env.reproduce"),
     ("cqp_env.commands",),

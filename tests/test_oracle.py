@@ -128,6 +128,25 @@ def test_report_shows_headroom_and_regret_when_oracle_files_exist(scenario, tmp_
     assert (folder / "regret.png").stat().st_size > 10000 and "](regret.png)" in (folder / "report.md").read_text()
 
 
+def test_report_shows_signal_quality_and_reads_oracle_files_written_without_it(scenario, tmp_path):
+    out = tmp_path / "out"
+    run_one(scenario, "frozen", 0, out, progress=False)
+    assert oracle_command(scenario, out) == 0
+    path = out / "tiny" / "oracle__seed0.json"
+    oracle = json.loads(path.read_text())
+    signal = oracle["segments"][0]["signal"]
+    assert {"references", "headroom_share", "ranking"} <= signal.keys() and signal["ranking"]["thetas"] == 8
+    text = write_report(out)
+    assert "Signal quality" in text and "| a | 1 |" in text.split("Signal quality")[1]
+    for segment in oracle["segments"]:
+        del segment["signal"]  # as files written before signal quality was computed
+    path.write_text(json.dumps(oracle))
+    stamp = path.stat().st_mtime_ns
+    assert oracle_command(scenario, out) == 0 and path.stat().st_mtime_ns == stamp  # still current: not refitted
+    text = write_report(out)
+    assert "Headroom" in text and "Regret" in text and "Signal quality" not in text
+
+
 def test_worlds_from_a_range_are_those_a_run_of_the_same_seed_streams(scenario, tmp_path):
     out = tmp_path / "out"
     assert oracle_command(scenario, out, "--seed", "1", "--worlds", "training") == 0

@@ -127,6 +127,15 @@ HEADROOM_GLOSS = ("frozen: accuracy of Θ = 1; oracle: of the best fixed Θ fitt
                   "from Θ = 1 (what a learner following the loss could reach)")
 
 
+SIGNAL_GLOSS = ("reference area: share of the labelled area with a reference label (S_agree, Eq. 4.6); reference "
+                "accuracy: share of that area whose reference is its ground truth; worst reference class: the one "
+                "with the most wrong reference area, its accuracy and its share of the reference area; S_differ "
+                "error: share of the area in the \"not class p\" sets (Eq. 4.7) whose ground truth is p; loss oracle "
+                "/ headroom: (loss oracle − frozen) / (oracle − frozen), — below half a point of headroom; "
+                "Spearman ρ: rank correlation of −loss and accuracy over Θs sampled between Θ = 1 and the oracle's "
+                "(+1: a lower loss always means a higher accuracy; docs/oracle.md)")
+
+
 def _overrides_label(overrides) -> str:
     return " [" + ",".join(f"{k}={v}" for k, v in sorted(overrides.items())) + "]" if overrides else ""
 
@@ -176,21 +185,52 @@ def paired_notes(learners: dict, pairings: dict) -> list:
     return notes
 
 
-def headroom_table(oracles: dict) -> str:
-    """Markdown table: per segment, the accuracy of Θ = 1, the oracle and the loss oracle, and the headroom
-    oracle − frozen (mean ± 95 % CI (t) over the oracle files' seeds, the values below three)."""
+def _segment_rows(oracles: dict) -> dict:
+    """{segment label (with the env overrides): [that segment of each oracle file, by seed]}."""
     rows = defaultdict(list)
     for (_, overrides), oracle in sorted(oracles.items()):
         for segment in oracle["segments"]:
             rows[segment["name"] + _overrides_label(json.loads(overrides))].append(segment)
+    return rows
+
+
+def headroom_table(oracles: dict) -> str:
+    """Markdown table: per segment, the accuracy of Θ = 1, the oracle and the loss oracle, and the headroom
+    oracle − frozen (mean ± 95 % CI (t) over the oracle files' seeds, the values below three)."""
     lines = ["| segment | frames | seeds | frozen | oracle | headroom | loss oracle |", "|" + "---|" * 7]
-    for label, segments in rows.items():
+    for label, segments in _segment_rows(oracles).items():
         frozen = np.array([s["frozen"]["accuracy"] for s in segments], dtype=np.float64)
         oracle = np.array([s["oracle"]["accuracy"] for s in segments], dtype=np.float64)
         local = [s["loss_oracle"]["accuracy"] for s in segments]
         cells = [_mean_interval(v) for v in (frozen, oracle, oracle - frozen, local)]
         lines.append(f"| {label} | {segments[0]['frames']} | {len(segments)} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def signal_table(oracles: dict) -> str:
+    """Markdown table: per segment, the signal quality the oracle files hold (docs/oracle.md "Signal quality"),
+    mean ± 95 % CI (t) over their seeds (the values below three); "" when no file holds it (files written
+    before it was computed)."""
+    lines = ["| segment | seeds | reference area | reference accuracy | worst reference class: accuracy (share) "
+             "| S_differ error | loss oracle / headroom | Spearman ρ |", "|" + "---|" * 8]
+    for label, segments in _segment_rows(oracles).items():
+        signals = [s["signal"] for s in segments if "signal" in s]
+        if not signals:
+            continue
+        references = [s["references"] for s in signals]
+        classes = references[0]["classes"]
+        wrong = {name: np.mean([np.nan_to_num(r["classes"][name]["share"] * (1 - r["classes"][name]["accuracy"]))
+                                for r in references]) for name in classes}
+        worst = max(wrong, key=wrong.get)
+        share = format_interval([r["classes"][worst]["share"] for r in references], digits=2)
+        cells = [format_interval([r[key] for r in references], digits=3) for key in ("area_share", "accuracy")]
+        cells.append(f"{worst}: {format_interval([r['classes'][worst]['accuracy'] for r in references], digits=3)} "
+                     f"({share})" if wrong[worst] > 0 else "—")
+        cells.append(format_interval([r["differ"]["error"] for r in references], digits=3))
+        cells += [format_interval([s["headroom_share"] for s in signals], digits=2),
+                  format_interval([s["ranking"]["spearman"] for s in signals], digits=2, signed=True)]
+        lines.append(f"| {label} | {len(signals)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) if len(lines) > 2 else ""
 
 
 def frame_regret(oracle: dict, frames: dict) -> np.ndarray:
@@ -392,6 +432,9 @@ def write_report(results_dir, metrics=None) -> str:
         if oracles.get(scenario):
             section += ("\n### Headroom: the hindsight oracle (best fixed Θ from ground truth, chosen on the frames "
                         "it is scored on), accuracy, " + _over_seeds([len(oracles[scenario])]) + "\n\n- " + HEADROOM_GLOSS + "\n\n" + headroom_table(oracles[scenario]) + "\n")
+            signal = signal_table(oracles[scenario])
+            if signal:
+                section += "\n### Signal quality: the references and the loss against ground truth\n\n- " + SIGNAL_GLOSS + "\n\n" + signal + "\n"
             regret = regret_table(learners, oracles[scenario])
             if regret:
                 section += ("\n### Regret to the oracle: Σ over frames of (oracle − learner accuracy), "
