@@ -139,7 +139,9 @@ def test_every_shipped_learner_has_its_own_colour_under_its_tuned_label_and_over
     import learners
     from cqp_env.runs.report import learner_colours
 
-    names = sorted(learners.available())
+    # the shipped ones: a test of a user policy in the same process may have registered another
+    names = sorted(n for n in learners.available() if learners.source_digest(learners.make(n)) is None)
+    assert len(names) == 11
     plain = learner_colours(names)
     labelled = learner_colours([f"{name} (tuned) [loss=tuned]" for name in names])
     assert len(set(plain.values())) == len(names)
