@@ -171,7 +171,7 @@ class Standing:
         for name, d in self.decisions.items():
             spec, origin = c.specs[name]
             cell = "—" if d.n < MIN_WORLDS else f"{readable(scale * d.mean, signed=True)} ± {readable(scale * (d.high - d.mean))}"
-            lines.append(f"| {name} | `{spec}` ({origin}) | {d.n} | {cell} | {readable(d.wilcoxon_p)} | {d.verdict} "
+            lines.append(f"| {name} | `{spec}` ({origin}) | {d.n} | {cell} | {p_value(d.wilcoxon_p)} | {d.verdict} "
                          f"| {d.worlds_needed if d.worlds_needed is not None else '—'} |")
         notes = [f"{name}: {p.note()}" for name, p in self.pairings.items() if p.note()]
         return "\n".join(lines + ([""] + notes if notes else []))
@@ -183,6 +183,11 @@ def readable(value, signed: bool = False, digits: int = 2) -> str:
         return "—"
     sign = "+" if signed else ""
     return f"{value:{sign}.{digits}f}" if abs(value) < 1e4 else f"{value:{sign}.3g}"
+
+
+def p_value(p) -> str:
+    """A p-value with two significant digits ('0.0031'), '—' when there is none."""
+    return "—" if p is None or not np.isfinite(p) else f"{p:.2g}"
 
 
 def standing(contest: Contest, tasks: dict, n_worlds: int, sequential: bool, max_worlds: int | None) -> Standing:
