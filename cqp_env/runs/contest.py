@@ -20,7 +20,7 @@ import numpy as np
 import yaml
 from tqdm import tqdm
 
-from cqp_env.core.metrics import SUMMARY_METRICS
+from cqp_env.core.metrics import SUMMARY_METRICS, format_number
 from cqp_env.core.paired import ALPHA, MIN_WORLDS, decide_family, pair_runs
 from cqp_env.core.storage import atomic_open, write_text_atomic
 from cqp_env.runs.learner_specs import tuned_specs
@@ -170,19 +170,12 @@ class Standing:
                  "|---|---|---|---|---|---|---|"]
         for name, d in self.decisions.items():
             spec, origin = c.specs[name]
-            cell = "—" if d.n < MIN_WORLDS else f"{readable(scale * d.mean, signed=True)} ± {readable(scale * (d.high - d.mean))}"
+            cell = "—" if d.n < MIN_WORLDS else (f"{format_number(scale * d.mean, 2, signed=True)} ± "
+                                                 f"{format_number(scale * (d.high - d.mean), 2)}")
             lines.append(f"| {name} | `{spec}` ({origin}) | {d.n} | {cell} | {p_value(d.wilcoxon_p)} | {d.verdict} "
                          f"| {d.worlds_needed if d.worlds_needed is not None else '—'} |")
         notes = [f"{name}: {p.note()}" for name, p in self.pairings.items() if p.note()]
         return "\n".join(lines + ([""] + notes if notes else []))
-
-
-def readable(value, signed: bool = False, digits: int = 2) -> str:
-    """A figure that stays narrow at any magnitude: fixed point up to 1e4, three significant digits beyond."""
-    if value is None or not np.isfinite(value):
-        return "—"
-    sign = "+" if signed else ""
-    return f"{value:{sign}.{digits}f}" if abs(value) < 1e4 else f"{value:{sign}.3g}"
 
 
 def p_value(p) -> str:

@@ -272,7 +272,7 @@ def prepare_scenarios(scenarios, out_dir, cache_dir=None):
         ScenarioFrames(load_scenario(path), cache_dir=frames_cache(out_dir, cache_dir)).prepare()
 
 
-def prepare_tasks(tasks, progress=True):
+def prepare_tasks(tasks):
     """Prepare every world the tasks' frame segments read, once each, in this process (`prepare_worlds`)."""
     prepare_worlds((load_scenario(task.scenario), task.seed, frames_cache(task.out_dir)) for task in tasks)
 
@@ -347,7 +347,7 @@ def sweep(tasks, backend: str = "local", workers: int = 2, address: str | None =
         raise ValueError(f"workers must be ≥ 1, got {workers!r}")
     todo = [t for t in tasks if not is_finished(t)]
     if backend == "local" and workers > 1:
-        prepare_tasks(todo, progress)
+        prepare_tasks(todo)
     with tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc=desc, unit="run", disable=not progress) as bar:
         if backend == "ray":
             _sweep_ray(todo, workers, address, bar)
