@@ -3,13 +3,14 @@ from __future__ import annotations
 
 import difflib
 
-from cqp_env.experiments import dusk_headroom, flagship, headroom, learners_switch
+from cqp_env.experiments import dusk_headroom, flagship, headroom, learners_switch, real_classifiers
 
 EXPERIMENTS = {
     "learners": learners_switch,
     "flagship": flagship,
     "headroom": headroom,
     "dusk-headroom": dusk_headroom,
+    "real-classifiers": real_classifiers,
 }
 
 # name -> (page, what it records): written by a study of an older world or pipeline version, kept as it was and
