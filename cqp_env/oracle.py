@@ -282,9 +282,10 @@ def write_oracle_file(path, scenario, seed=0, env_options=None, cache_dir=None, 
     return result
 
 
-def scenario_oracles(scenario, seed=0, env_options=None, cache_dir=None, budget=None, progress=True) -> dict:
+def scenario_oracles(scenario, seed=0, env_options=None, cache_dir=None, budget=None, progress=True, only=None) -> dict:
     """The oracle file of one scenario and run seed (docs/oracle.md): per segment, Θ = 1, the oracle and the
-    loss oracle, on the frames the env streams for that seed (the env's own ScenarioFrames)."""
+    loss oracle, on the frames the env streams for that seed (the env's own ScenarioFrames). `only` (segment
+    indices) fits those segments alone, each as in the whole file: a Ray job fits one and the driver gathers them."""
     budget = budget or OracleBudget()
     env = SegmentationStream(scenario, cache_dir=cache_dir, **(env_options or {}))
     key = oracle_key(env, budget, seed)
@@ -296,6 +297,8 @@ def scenario_oracles(scenario, seed=0, env_options=None, cache_dir=None, budget=
     for k, segment in enumerate(scenario.segments):
         indices = range(first, first + segment.frames)
         first += segment.frames
+        if only is not None and k not in only:
+            continue
         with tqdm(total=segment.frames + budget.ticks(segment.frames), desc=f"oracle {scenario.name}: segment {segment.name}, world {frames.world_seeds[k]}",
                   unit="step", disable=not progress, dynamic_ncols=True) as bar:
             problems, truth = [], []

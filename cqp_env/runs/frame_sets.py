@@ -43,8 +43,21 @@ class FrameSet:
 
 def world_frame_sets(scenario, run_seed: int) -> list:
     """The frame sets the worlds of `run_seed` read (none for random problems); prepared: folders are read in place."""
-    needs = ScenarioFrames(scenario, run_seed=run_seed).source_frames()
-    return [FrameSet(spec, int(seed), int(frames)) for (spec, seed), frames in needs.items() if spec.kind != "prepared"]
+    return _frame_sets(ScenarioFrames(scenario, run_seed=run_seed), range(len(scenario.segments)))
+
+
+def segment_frame_sets(scenario, run_seed: int, k: int) -> list:
+    """The frame sets segment k of the worlds of `run_seed` reads: its own, the previous segment's when it blends
+    in from it, and the first segment's, whose first frame a stream's reset reads."""
+    segments = {0, k} | ({k - 1} if k > 0 and scenario.segments[k].blend else set())
+    return _frame_sets(ScenarioFrames(scenario, run_seed=run_seed), sorted(segments))
+
+
+def _frame_sets(frames: ScenarioFrames, segments) -> list:
+    needs = frames.source_frames()
+    keys = dict.fromkeys(frames.source_keys[k] for k in segments)
+    return [FrameSet(key[0], int(key[1]), int(needs[key])) for key in keys
+            if key is not None and key[0].kind != "prepared"]
 
 
 @functools.lru_cache(maxsize=None)

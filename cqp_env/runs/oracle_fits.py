@@ -1,7 +1,10 @@
 """Oracle files (cqp_env.oracle) of many scenarios and run seeds, fitted in this process, on a local process pool, or
-as Ray jobs whose oracle comes back as a value and is written by the driver (cqp_env.runs.ray_backend)."""
+as Ray jobs, one per world and segment, whose fits come back as values and are written by the driver, a file when its
+last segment has landed (cqp_env.runs.ray_backend). The file is what resumes, on either backend: a file whose
+segments did not all land is fitted again whole."""
 from __future__ import annotations
 
+import functools
 import json
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
@@ -13,6 +16,7 @@ from tqdm.auto import tqdm
 from cqp_env.core.storage import write_text_atomic
 from cqp_env.online.env import SegmentationStream
 from cqp_env.oracle import OracleBudget, current_oracle_file, oracle_key, scenario_oracles
+from cqp_env.runs.frame_sets import segment_frame_sets
 from cqp_env.runs.one_thread import one_thread
 from cqp_env.runs.ray_backend import Job, run_jobs
 from cqp_env.runs.runner import prepare_worlds
@@ -36,10 +40,15 @@ class OracleFile:
     def key(self, cache) -> str:
         return oracle_key(SegmentationStream(self.scenario, cache_dir=cache, **self.env_options), self.budget, self.seed)
 
-    def fit(self, cache=None) -> dict:
-        """The oracle file's content, fitted here from the frames cache `cache` (default its own)."""
+    @property
+    def segments(self) -> int:
+        return len(self.scenario.segments)
+
+    def fit(self, cache=None, only=None) -> dict:
+        """The oracle file's content, fitted here from the frames cache `cache` (default its own); `only` (segment
+        indices) fits those segments alone."""
         return scenario_oracles(self.scenario, self.seed, self.env_options, cache_dir=cache or self.cache,
-                                budget=self.budget, progress=False)
+                                budget=self.budget, progress=False, only=only)
 
     def write(self, result: dict) -> None:
         write_text_atomic(self.path, json.dumps(result, indent=1, allow_nan=True))
@@ -47,40 +56,66 @@ class OracleFile:
 
 @dataclass(frozen=True)
 class RemoteOracle:
-    """An oracle fitted on a Ray worker from its node cache, after checking it fits what the driver asked for."""
+    """One segment of an oracle file fitted on a Ray worker from its node cache, after checking it fits what the
+    driver asked for."""
 
     oracle: OracleFile
     key: str  # the driver's oracle key
+    segment: int
 
     def __call__(self, cache) -> dict:
         here = self.oracle.key(cache)
         if here != self.key:
             raise RuntimeError(f"{self.oracle.path}: this node's oracle key {here} differs from the driver's "
                                f"{self.key} (a KITTI drive or model that differs between the nodes)")
-        return self.oracle.fit(cache)
+        return self.oracle.fit(cache, only=[self.segment])
+
+
+class _Gathered:
+    """The driver's side of an oracle file fitted a segment a job: written, whole, when its last segment lands."""
+
+    def __init__(self, oracle: OracleFile):
+        self.oracle, self.parts = oracle, {}
+
+    def land(self, k: int, part: dict) -> None:
+        self.parts[k] = part
+        if len(self.parts) == self.oracle.segments:
+            self.oracle.write({**part, "segments": [s for j in sorted(self.parts) for s in self.parts[j]["segments"]]})
+
+
+def ray_jobs(oracles) -> list:
+    """One Ray job per oracle file and segment, reading that segment's frame sets only."""
+    jobs = []
+    for oracle in oracles:
+        key, gathered = oracle.key(oracle.cache), _Gathered(oracle)
+        for k, segment in enumerate(oracle.scenario.segments):
+            jobs.append(Job(f"oracle {oracle.path} segment {segment.name}",
+                            segment_frame_sets(oracle.scenario, oracle.seed, k), oracle.cache,
+                            RemoteOracle(oracle, key, k), functools.partial(gathered.land, k)))
+    return jobs
 
 
 def fit_oracle_files(oracles, backend: str = "local", workers: int = 2, address: str | None = None,
                      progress: bool = True) -> None:
     """Fit and write every oracle file given (callers leave out the `current` ones): one at a time in this process
-    (workers=1), on a pool of `workers` processes after preparing their worlds here, or as Ray jobs."""
+    (workers=1), on a pool of `workers` processes after preparing their worlds here, or as Ray jobs, one per
+    segment. The bar counts segments (and, on Ray, the frame sets prepared on the cluster)."""
     oracles = list(oracles)
-    with tqdm(total=len(oracles), desc="oracles", unit="fit", disable=not progress or not oracles) as bar:
+    total = sum(o.segments for o in oracles)
+    with tqdm(total=total, desc="oracles", unit="segment", disable=not progress or not oracles) as bar:
         if backend == "ray":
-            jobs = [Job(f"oracle {o.path}", o.scenario, o.seed, o.cache, RemoteOracle(o, o.key(o.cache)),
-                        o.write) for o in oracles]
-            if jobs:
-                run_jobs(jobs, workers, address, bar)
+            if oracles:
+                run_jobs(ray_jobs(oracles), workers, address, bar)
         elif min(int(workers), len(oracles)) <= 1:
             for oracle in oracles:
                 oracle.write(oracle.fit())
-                bar.update()
+                bar.update(oracle.segments)
         else:
             prepare_worlds((o.scenario, o.seed, o.cache) for o in oracles)  # a pool worker may not start its own pool
             context = multiprocessing.get_context("forkserver")
             with ProcessPoolExecutor(min(int(workers), len(oracles)), mp_context=context) as pool:
-                for _ in pool.map(_fit_in_worker, oracles):
-                    bar.update()
+                for oracle, _ in zip(oracles, pool.map(_fit_in_worker, oracles)):
+                    bar.update(oracle.segments)
 
 
 def _fit_in_worker(oracle: OracleFile) -> str:

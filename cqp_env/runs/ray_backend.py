@@ -6,7 +6,8 @@ object store once per frame set (the primary copy on the driver's node, so a los
 jobs need); a job's worker writes the frames it reads into its node cache, computes, and returns its result, which
 the driver lands (writes into --out). Jobs go out a world at a time, at most two per cluster CPU ahead, a frame set
 put when its first job goes and dropped when the last job reading it has landed, so the store holds the frames of
-the worlds being run, not of the whole sweep.
+the worlds being run, not of the whole sweep. A job's `land` may return further jobs, sent as they come (a search
+asks its next trial when one lands).
 
 Faults: a task on a node that dies is retried elsewhere (`RETRIES`: max_retries=3 for system failures,
 retry_exceptions=False), and since only the driver writes, once, as each result arrives, every result lands
@@ -16,6 +17,7 @@ checks it on its node, and the user policies (`--import`) go with it as source (
 """
 from __future__ import annotations
 
+import contextlib
 import socket
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,13 +33,13 @@ PREPARE_MEMORY = 1 << 30  # bytes a remote preparation declares (rendering and p
 
 @dataclass
 class Job:
-    """One remote task: what it computes on a worker (`work(node cache)`, picklable) from the worlds of `run_seed`
-    and what the driver does with its result (`land(result)`); `label` names it in errors."""
+    """One remote task: what it computes on a worker (`work(node cache)`, picklable) from the frame sets it reads
+    and what the driver does with its result (`land(result)`, which may return further jobs); `label` names it in
+    errors."""
 
     label: str
-    scenario: object
-    run_seed: int
-    cache: Path           # the driver's frames cache of those worlds
+    frame_sets: list      # the FrameSets its work reads (cqp_env.runs.frame_sets: world_frame_sets, segment_frame_sets)
+    cache: Path           # the driver's frames cache of those frame sets
     work: object
     land: object
     imports: tuple = ()   # resolved `--import` items the worker imports first
@@ -51,27 +53,27 @@ def run_jobs(jobs, workers: int = 2, address: str | None = None, bar=None) -> di
     """Run every job on Ray (the cluster at `address`, else a local Ray of `workers` CPUs), landing each result as it
     arrives; `bar` (a tqdm) counts the preparations and jobs. Returns {"object_store_peak": bytes of frame sets held
     in the object store at once, "prepared": frame sets prepared remotely}."""
-    import ray
-
-    started_here = _connect(address, workers)
-    try:
+    with connected(address, workers):
         return _Schedule(jobs, bar).run()
-    finally:
-        if started_here:
-            ray.shutdown()
 
 
-def _connect(address, workers) -> bool:
-    """ray.init unless Ray is already initialised; whether this call started it."""
+@contextlib.contextmanager
+def connected(address: str | None = None, workers: int = 2):
+    """Ray for the block: the cluster at `address`, else a local Ray of `workers` CPUs, unless Ray is already
+    initialised (then left as it is), so that a command running several batches of jobs starts Ray once."""
     import ray
 
     if ray.is_initialized():
-        return False
+        yield
+        return
     if address:
         ray.init(address=address, log_to_driver=False)
     else:
         ray.init(num_cpus=int(workers), include_dashboard=False, log_to_driver=False)
-    return True
+    try:
+        yield
+    finally:
+        ray.shutdown()
 
 
 class _Schedule:
@@ -81,35 +83,44 @@ class _Schedule:
         import ray
 
         self.ray, self.bar, self.digest = ray, bar, code_digest()
-        self.jobs = list(jobs)
-        self.needs = {id(job): [(Path(job.cache), s) for s in frame_sets.world_frame_sets(job.scenario, job.run_seed)]
-                      for job in self.jobs}
+        self.needs = {}  # id(job) -> the (cache, frame set) keys it reads
         self.readers = {}  # (cache, frame set) -> jobs not yet landed that read it
-        for job in self.jobs:
-            for key in self.needs[id(job)]:
-                self.readers[key] = self.readers.get(key, 0) + 1
         self.objects, self.sizes = {}, {}  # (cache, frame set) -> its object in the store, its bytes
         self.pending = {}  # ObjectRef -> ("prepare", key) | ("job", job)
         self.held = self.peak = self.prepared = 0
-        self.on_driver = set()  # frame sets whose files are in the driver's cache
-        first = {}  # the jobs of one world side by side, so that its frame sets are held while they run only
-        self.waiting = sorted(self.jobs, key=lambda job: first.setdefault(tuple(self.needs[id(job)]), len(first)))
+        self.known, self.on_driver = set(), set()  # frame sets seen; those whose files are in the driver's cache
+        self.waiting = []
         self.limit = max(2, 2 * int(ray.cluster_resources().get("CPU", 1)))  # jobs sent ahead of free CPUs
-        imports = sorted({item for job in self.jobs for item in job.imports})
-        self.policies = shipped_policies.ship(imports)
         self.remote_job = ray.remote(num_cpus=1, **RETRIES)(_remote_job)
+        self.remote_prepare = ray.remote(num_cpus=1, memory=PREPARE_MEMORY, **RETRIES)(_remote_prepare)
+        self.policies = {}  # an `--import` item -> its shipped form (cqp_env.runs.shipped_policies), read once
+        self.jobs = list(jobs)
 
-    def run(self) -> dict:
-        ray = self.ray
-        prepare = ray.remote(num_cpus=1, memory=PREPARE_MEMORY, **RETRIES)(_remote_prepare)
-        try:
-            for key in self.readers:
-                paths = frame_sets.cached_files(key[1], key[0])
-                if paths is None:
-                    self.pending[prepare.remote(key[1], self.digest)] = ("prepare", key)
+    def _add(self, jobs):
+        """Queue jobs (the jobs of one world side by side, so that its frame sets are held while they run only) and
+        prepare on the cluster the frame sets they read that the driver's cache does not hold."""
+        first = {}
+        for job in sorted(jobs, key=lambda job: first.setdefault(tuple(job.frame_sets), len(first))):
+            self.needs[id(job)] = [(Path(job.cache), s) for s in job.frame_sets]
+            for item in job.imports:
+                if item not in self.policies:
+                    self.policies[item] = shipped_policies.ship([item])[0]
+            for key in self.needs[id(job)]:
+                self.readers[key] = self.readers.get(key, 0) + 1
+                if key in self.known:
+                    continue
+                self.known.add(key)
+                if frame_sets.cached_files(key[1], key[0]) is None:
+                    self.pending[self.remote_prepare.remote(key[1], self.digest)] = ("prepare", key)
                     self._grow(1)
                 else:
                     self.on_driver.add(key)
+            self.waiting.append(job)
+
+    def run(self) -> dict:
+        ray = self.ray
+        try:
+            self._add(self.jobs)
             self._submit()
             while self.pending:
                 ready, _ = ray.wait(list(self.pending), num_returns=1)
@@ -120,7 +131,7 @@ class _Schedule:
                     self.prepared += 1
                     self.on_driver.add(item)
                 else:
-                    item.land(value)
+                    self._add(item.land(value) or ())
                     self._release(item)
                 self._submit()
                 if self.bar is not None:
@@ -164,7 +175,8 @@ class _Schedule:
                 if key not in self.objects:
                     self._put(key, frame_sets.cached_files(key[1], key[0]))
             refs = [self.objects[key] for key in keys]
-            self.pending[self.remote_job.remote(job.work, self.digest, self.policies, *refs)] = ("job", job)
+            policies = tuple(self.policies[item] for item in job.imports)
+            self.pending[self.remote_job.remote(job.work, self.digest, policies, *refs)] = ("job", job)
             out += 1
         self.waiting = still
 

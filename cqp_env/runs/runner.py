@@ -34,6 +34,7 @@ from cqp_env.core.storage import keyed_result, write_text_atomic
 from cqp_env.online.scenario_frames import ScenarioFrames, results_cache_dir
 from cqp_env.core.workers import ignore_interrupts
 from cqp_env.runs.one_thread import one_thread
+from cqp_env.runs.frame_sets import world_frame_sets
 from cqp_env.runs.ray_backend import Job, run_jobs
 
 FRAME_COLUMNS = ("frame", "segment", "switch", "after_switch", "frames_since_switch", "loss", "segment_time",
@@ -328,7 +329,7 @@ def ray_jobs(todo) -> list:
     for task in todo:
         scenario = load_scenario(task.scenario)
         key = _run_setup(scenario, task)[2]
-        jobs.append(Job(f"run {task.stem}", scenario, task.seed, frames_cache(task.out_dir),
+        jobs.append(Job(f"run {task.stem}", world_frame_sets(scenario, task.seed), frames_cache(task.out_dir),
                         RemoteRun(task, key), functools.partial(_land_run, task), tuple(task.imports)))
     return jobs
 
