@@ -1,8 +1,6 @@
-"""The solver comparison (benchmarks/bench_solvers.py, `cqp-env compare`): the general optimiser, the table,
+"""The solver comparison (`cqp-env compare`): the general optimiser, the table,
 saved results and resuming, on small problems."""
-import importlib.util
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,8 +10,6 @@ from cqp_env.crf import objective, random_problem, solve
 from cqp_env.crf import compare
 from cqp_env.crf.general import reduced_value_and_gradient, solve_general
 from cqp_env.crf.reduction import reduce_problem, reduced_objective
-
-REPO = Path(__file__).resolve().parents[1]
 
 
 @pytest.mark.parametrize("pairwise", ("constant", "contrast"))
@@ -100,12 +96,7 @@ def test_comparison_rejects_bad_settings_and_files(tmp_path):
         compare.load_results(broken, {})
 
 
-def test_benchmark_script_and_compare_command_are_wired():
-    spec = importlib.util.spec_from_file_location("bench_solvers", REPO / "benchmarks" / "bench_solvers.py")
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
-    args = bench.build_parser().parse_args(["--sizes", "50", "100", "--repeats", "2"])
-    assert args.sizes == [50, 100] and args.repeats == 2
+def test_compare_command_is_wired():
     from cqp_env.cli import COMMANDS, build_parser
     from cqp_env.commands import compare as compare_command
     assert COMMANDS["compare"] is compare_command

@@ -36,10 +36,14 @@ def test_the_quick_variant_gives_its_stored_result(name, tmp_path):
                        f"(`cqp-env experiment {name} --quick` stores the new one):\n" + "\n".join(found[:20]))
 
 
-def test_the_timings_page_is_the_suites_stored_results():
+def test_the_timings_pages_are_the_suites_stored_results():
     spec = importlib.util.spec_from_file_location("timings_page", REPO / "benchmarks" / "timings" / "page.py")
     page = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(page)
     stored = page.RESULTS / "timings.json"
-    assert page.page(json.loads(stored.read_text())) == stored.with_suffix(".md").read_text(), \
+    results = json.loads(stored.read_text())
+    assert page.page(results) == stored.with_suffix(".md").read_text(), \
         "docs/results/timings.md differs from timings.json (`python benchmarks/timings/page.py` rewrites it)"
+    performance = page.PERFORMANCE.read_text()
+    assert page.performance_page(performance, results) == performance, \
+        "docs/performance.md's table differs from timings.json (`python benchmarks/timings/page.py` rewrites it)"

@@ -1,5 +1,5 @@
-"""The KITTI I/O (docs/kitti_io.md, "Throughput"): the real object frames read, and a simulated drive of two
-frames, written in the raw layout beforehand, read back with RawDrive."""
+"""The KITTI I/O (docs/kitti_io.md, "Throughput"): the real object frames read, a simulated drive of two frames
+written in the raw layout (its frames simulated beforehand) and read back with RawDrive."""
 import pytest
 
 from cqp_env.sources import ObjectDataset, RawDrive
@@ -20,16 +20,36 @@ class Replay:
 
 
 @pytest.fixture(scope="module")
-def written(tmp_path_factory):
-    """A simulated drive of FRAMES frames written in the raw layout; its folder."""
+def simulated():
+    """FRAMES frames of a simulated drive, simulated beforehand."""
     from cqp_env.sources.synthetic import SyntheticDrive  # open3d: the simulated world's ray casting
-    from cqp_env.sources.synthetic.writer import RawDriveWriter, drive_id
 
     drive = SyntheticDrive("urban-traffic", seed=0)
-    replay = Replay(drive.calibration, [drive.frame(i) for i in range(FRAMES)])
-    writer = RawDriveWriter(replay, tmp_path_factory.mktemp("drive"), drive_id("urban-traffic", 0))
-    writer.write(FRAMES, progress=False)
-    return writer.path
+    return Replay(drive.calibration, [drive.frame(i) for i in range(FRAMES)])
+
+
+def writer(simulated, folder):
+    from cqp_env.sources.synthetic.writer import RawDriveWriter, drive_id
+
+    return RawDriveWriter(simulated, folder, drive_id("urban-traffic", 0))
+
+
+@pytest.fixture(scope="module")
+def written(simulated, tmp_path_factory):
+    """The simulated drive written in the raw layout; its folder."""
+    drive = writer(simulated, tmp_path_factory.mktemp("drive"))
+    drive.write(FRAMES, progress=False)
+    return drive.path
+
+
+def test_write_raw_drive(timed, simulated, tmp_path):
+    """Every frame's KITTI files (image, labels, scan, point labels, OXTS) written into a fresh folder."""
+    folders = iter(range(10))
+
+    def setup():
+        return (writer(simulated, tmp_path / str(next(folders))),), {}
+
+    timed.pedantic(lambda drive: drive.write(FRAMES, progress=False), setup=setup, rounds=3)
 
 
 def test_read_object_frame(timed):
