@@ -10,7 +10,7 @@ import pytest
 
 from cqp_env.experiments import study
 from cqp_env.experiments.command import page_text, run_experiment
-from cqp_env.experiments.registry import EXPERIMENTS
+from cqp_env.experiments.registry import EXPERIMENTS, RECORDS
 from cqp_env.experiments.study import REPO
 
 NAMES = sorted(EXPERIMENTS)
@@ -47,3 +47,9 @@ def test_the_timings_pages_are_the_suites_stored_results():
     performance = page.PERFORMANCE.read_text()
     assert page.performance_page(performance, results) == performance, \
         "docs/performance.md's table differs from timings.json (`python benchmarks/timings/page.py` rewrites it)"
+
+
+@pytest.mark.parametrize("name", sorted(RECORDS))
+def test_every_record_is_named_on_its_page(name):
+    page = REPO / RECORDS[name][0]
+    assert name in page.read_text(), f"{RECORDS[name][0]} does not say it is record {name}"
