@@ -12,7 +12,7 @@ from cqp_env.perception.fcn import ForegroundFCN
 from cqp_env.perception.pipeline import PerceptionModels, PerceptionSettings, prepare_frame
 from cqp_env.perception.plda import PLDA
 from cqp_env.perception.references import agree_labels, differ_sets
-from cqp_env.core.problem import FrameProblem, ProblemError
+from cqp_env.core.problem import LASER_STATS, FrameProblem, ProblemError
 from cqp_env.sources.frame import Calibration, Frame
 
 KITTI_OBJECT = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "kitti_object"
@@ -115,7 +115,9 @@ def test_prepare_frame_builds_a_consistent_problem(models):
     problem = prepare_frame(frame, SMALL, models)
     m = problem.m
     assert problem.superpixels.shape == frame.image.shape[:2] and problem.size.sum() == frame.image.shape[0] * frame.image.shape[1]
-    assert set(problem.meta["timings"]) == {"slic", "features", "classifiers", "graph", "laser", "references"}
+    assert set(problem.meta["timings"]) == {"slic", "features", "classifiers", "graph", "laser", "laser_geometry",
+                                            "references"}
+    assert problem.laser_stats.shape == (m, len(LASER_STATS))
     assert problem.meta["ground_fitted"] and abs(problem.meta["ground_height"] + 1.73) < 0.02
     # ground truth: the majority label of each superpixel, recomputed pixel by pixel
     for k in range(0, m, 15):

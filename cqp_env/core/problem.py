@@ -17,6 +17,15 @@ from cqp_env.core.classes import N_CLASSES
 from cqp_env.core.storage import load_npz, save_npz
 
 FORMAT_VERSION = 1
+# columns of FrameProblem.laser_stats (cqp_env.perception.laser_geometry): all returns on the superpixel at any
+# range; 1 where the laser looks and no return means sky; its non-ground points: number, mean and top height
+# above the ground plane (m), mean local linearity, planarity, scatter and verticality; the extent of the laser
+# cluster holding most of them: length, width (m) and top above the ground (m)
+LASER_STATS = ("returns", "sky_view", "nonground", "height", "top", "linearity", "planarity", "scatter",
+               "verticality", "cluster_length", "cluster_width", "cluster_top")
+
+
+OPTIONAL = ("superpixels", "laser_stats")  # fields a saved problem may leave out
 
 
 class ProblemError(ValueError):
@@ -41,6 +50,8 @@ class FrameProblem:
     size      m int > 0       superpixel area in pixels (for pixel-weighted metrics)
     superpixels H×W int32 or None  superpixel id per pixel
     meta      dict of JSON values  provenance (source, drive, frame index, settings hash)
+    laser_stats m×len(LASER_STATS) float or None  per-superpixel laser geometry, NaN = undefined (no such
+              points); None for problems prepared before pipeline version 3, random problems and scanless frames
     """
 
     unary: np.ndarray
@@ -57,6 +68,7 @@ class FrameProblem:
     size: np.ndarray
     superpixels: np.ndarray | None = None
     meta: dict = field(default_factory=dict)
+    laser_stats: np.ndarray | None = None
 
     def __post_init__(self):
         self._coerce()
@@ -99,6 +111,8 @@ class FrameProblem:
             self.edges = self.edges.reshape(0, 2)
         if self.superpixels is not None:
             self.superpixels = np.asarray(self.superpixels)
+        if self.laser_stats is not None:
+            self.laser_stats = np.asarray(self.laser_stats, dtype=np.float64)
         if not isinstance(self.meta, dict):
             raise ProblemError(f"meta: expected a dict, got {type(self.meta).__name__}")
 
@@ -140,14 +154,20 @@ class FrameProblem:
             sp = self.superpixels
             _check(sp.ndim == 2 and np.issubdtype(sp.dtype, np.integer), "superpixels", f"must be an H×W integer map, got {sp.shape} {sp.dtype}")
             _check(sp.min() >= 0 and sp.max() == m - 1, "superpixels", f"ids must cover 0..{m - 1}, got {sp.min()}..{sp.max()}")
+        if self.laser_stats is not None:
+            stats = self.laser_stats
+            _check(stats.shape == (m, len(LASER_STATS)), "laser_stats", f"shape must be ({m}, {len(LASER_STATS)}), got {stats.shape}")
+            _check(not np.isinf(stats).any(), "laser_stats", "contains inf (undefined entries are NaN)")
 
     # ------------------------------------------------------------------ persistence
     def save(self, path) -> Path:
         """Write the problem as a pickle-free `.npz`, atomically (temp file + rename)."""
         path = Path(path)
-        arrays = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("superpixels", "meta")}
+        arrays = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in OPTIONAL + ("meta",)}
         if self.superpixels is not None:
             arrays["superpixels"] = self.superpixels.astype(np.int32)
+        if self.laser_stats is not None:
+            arrays["laser_stats"] = self.laser_stats
         arrays["meta_json"] = np.array(json.dumps(self.meta, sort_keys=True))
         arrays["format_version"] = np.array(FORMAT_VERSION)
         save_npz(path, arrays)
@@ -165,7 +185,7 @@ class FrameProblem:
                 kwargs["meta"] = json.loads(str(contents.pop("meta_json", "{}")))
             elif f.name in contents:
                 kwargs[f.name] = contents.pop(f.name)
-            elif f.name != "superpixels":
+            elif f.name not in OPTIONAL:
                 raise ProblemError(f"{path}: field '{f.name}' is missing")
         if contents:
             raise ProblemError(f"{path}: unknown fields {sorted(contents)}")

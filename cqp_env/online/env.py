@@ -69,13 +69,20 @@ gymnasium's `check_env` requires two runs with the same seed and actions to give
 iterations=..., pairwise="constant"|"contrast", loss="thesis"|"thesis-per-step"|"tuned"|PATH,
 loss_weights={...}, eval_every=...,
 max_delta=..., theta_limit=..., reward="after"|"before", on_divergence="raise"|"end", divergence_penalty=1000,
-cache_dir=..., record_timing=False)`; unset options come from the scenario's `env:` block.
+cache_dir=..., record_timing=False, references="thesis")`; unset options come from the scenario's `env:` block.
+
+`references` names the reference rule of the frames' S_agree/S_differ (`thesis`, Eq. 4.6/4.7, the default;
+`laser`, `laser-plda`: ground, vegetation, building and sky from the laser's geometry,
+cqp_env.perception.references), optionally with `+guard`: an agree set is dropped while the laser's geometry
+contradicts it over recent frames (cqp_env.online.reference_guard; `info["references_dropped"]` names the
+sets dropped for the window). A run's key records it when it is not `thesis` (docs/oracle.md "Laser references").
 A learner that needs the frame itself reads `env.unwrapped.current_problem` (the FrameProblem served,
 with its superpixel map, groups and reference labels), `env.unwrapped.current_frame` (its image and scan,
 loaded on access; None for random problems) and `env.unwrapped.current_scenario_frame` (segment, flags).
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
 import time
 from collections import deque
@@ -90,7 +97,9 @@ from cqp_env.crf import loss, loss_and_grad, solve_relaxed
 from cqp_env.crf.loss_file import resolve_loss
 from cqp_env.core.metrics import frame_metrics
 from cqp_env.scenarios import EnvOptionError, EnvOptions, load_scenario
+from cqp_env.online.reference_guard import ReferenceGuard
 from cqp_env.online.scenario_frames import ScenarioFrames
+from cqp_env.perception.references import REFERENCE_RULES
 
 BIG = float(np.finfo(np.float32).max)
 
@@ -104,9 +113,12 @@ class SegmentationStream(gym.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, scenario, cache_dir=None, record_timing=False, **options):
+    def __init__(self, scenario, cache_dir=None, record_timing=False, references="thesis", **options):
         self.scenario = load_scenario(scenario)
         self.record_timing = bool(record_timing)
+        self.references = references
+        self.reference_rule, self.guarded = reference_option(references)
+        self.guard = None  # the episode's ReferenceGuard under `+guard` (made by reset)
         self.options = _options(self.scenario.env, options)
         self.cache_dir = cache_dir
 
@@ -142,7 +154,7 @@ class SegmentationStream(gym.Env):
         self.w = 0                       # the window's new frame
         self.order, self.position = [], 0  # the window's shuffled serving order, the step's place in it
         self._done = False
-        self._summaries = {}             # stream index -> its frame-only observation entries
+        self._summaries = {}             # (stream index, sets dropped) -> its frame-only observation entries
         self._grad_time, self._served_loss, self._last_obs_frame = 0.0, float("nan"), None
 
     @property
@@ -188,12 +200,15 @@ class SegmentationStream(gym.Env):
             self.run_seed = int(seed)
         stream_seed = int(self.np_random.integers(2**31 - 1))
         self.scenario_frames = ScenarioFrames(self.scenario, seed=stream_seed, cache_dir=self.cache_dir,
-                                     sources=self._source_problems, run_seed=self.run_seed)
+                                     sources=self._source_problems, run_seed=self.run_seed,
+                                     references=self.reference_rule)
         self.theta = initial_theta()
         self.window = deque(maxlen=self.options.B)
         self._summaries = {}
+        self.guard = ReferenceGuard() if self.guarded else None
         first = self.scenario_frames.frame(0)
         self.window.append(first)
+        self._guard(first)
         info = self._segment(first)
         self.w = 0
         self._start_window()
@@ -232,7 +247,7 @@ class SegmentationStream(gym.Env):
         """The rest of a step once Θ is updated: the reward's loss, segmenting after a window, the next frame."""
         start = time.perf_counter()
         if self.options.reward == "after":
-            loss_after = self._loss(self.current_scenario_frame.problem)
+            loss_after = self._loss(self._served(self.current_scenario_frame))
             if not np.isfinite(loss_after) and self.options.on_divergence == "end":
                 raise Diverged(f"loss not finite on frame {self.current_scenario_frame.index} at "
                                f"theta={self.theta.tolist()}")
@@ -248,6 +263,7 @@ class SegmentationStream(gym.Env):
             self._done = self.w == len(self.scenario_frames) - 1
             if not self._done:
                 self.window.append(frame)
+                self._guard(frame)
                 self._start_window()
         if self._done:
             obs = self._observation(self._last_obs_frame, loss_after, np.zeros(N_THETA))
@@ -263,7 +279,22 @@ class SegmentationStream(gym.Env):
         self.order = list(self.np_random.permutation(len(self.window)))
         self.position = 0
         self._done = False
-        self._summaries = {f.index: self._summaries[f.index] for f in self.window if f.index in self._summaries}
+        kept = {f.index for f in self.window}
+        self._summaries = {key: summary for key, summary in self._summaries.items() if key[0] in kept}
+
+    def _guard(self, frame):
+        """Under `+guard`: take the window's new frame into the drift statistic, which decides the sets dropped
+        from the frames served in its window."""
+        if self.guard is not None:
+            self.guard.observe_problem(frame.problem)
+
+    def _served(self, frame):
+        """The problem the loss sees of a frame: its own, or under `+guard` without the sets dropped now."""
+        if self.guard is None or not self.guard.dropped.any():
+            return frame.problem
+        problem = copy.copy(frame.problem)
+        problem.agree = self.guard.apply(problem.agree)
+        return problem
 
     def _serve(self):
         """Loss and gradient on the window's next frame; the observation the learner answers."""
@@ -271,7 +302,7 @@ class SegmentationStream(gym.Env):
         self.current_scenario_frame = frame
 
         start = time.perf_counter()
-        loss, grad = loss_and_grad([frame.problem], self.theta, gradient=self.options.gradient,
+        loss, grad = loss_and_grad([self._served(frame)], self.theta, gradient=self.options.gradient,
                                    weights=self._step_weights(), pairwise=self.options.pairwise,
                                    iterations=self.options.iterations)
         self._grad_time = time.perf_counter() - start
@@ -282,13 +313,15 @@ class SegmentationStream(gym.Env):
         return self._observation(frame, loss, grad)
 
     def _summary(self, frame) -> dict:
-        """The observation entries that depend on the served frame alone, computed once per frame."""
-        summary = self._summaries.get(frame.index)
+        """The observation entries that depend on the served frame (and the sets the guard drops) alone, computed
+        once per frame and dropped sets."""
+        key = (frame.index, None if self.guard is None else self.guard.dropped.tobytes())
+        summary = self._summaries.get(key)
         if summary is None:
-            problem = frame.problem
+            problem = self._served(frame)
             unary = problem.unary / np.maximum(problem.unary.sum(1, keepdims=True), 1e-12)
             agreed = problem.agree >= 0
-            summary = self._summaries[frame.index] = {
+            summary = self._summaries[key] = {
                 "reference_share": float(agreed.mean()),
                 "reference_counts": np.bincount(problem.agree[agreed], minlength=N_CLASSES).astype(np.float64),
                 "unary_confidence": float(unary.max(1).mean()),
@@ -347,9 +380,21 @@ class SegmentationStream(gym.Env):
 
     def _step_info(self, action_clipped, theta_clipped, reward_time):
         frame = self.current_scenario_frame
-        return {"frame": frame.index, "segment": frame.segment, "window_frame": self.w,
+        info = {"frame": frame.index, "segment": frame.segment, "window_frame": self.w,
                 "grad_time": self._grad_time, "reward_time": reward_time,
                 "action_clipped": action_clipped, "theta_clipped": theta_clipped}
+        if self.guard is not None:
+            info["references_dropped"] = self.guard.dropped_names()
+        return info
+
+
+def reference_option(references) -> tuple[str, bool]:
+    """(rule, guarded) of the env's `references` option: a rule of REFERENCE_RULES, optionally with `+guard`."""
+    rule, plus, guard = references.partition("+") if isinstance(references, str) else (None, "", "")
+    if rule not in REFERENCE_RULES or (plus and guard != "guard"):
+        known = ", ".join(f"{r}, {r}+guard" for r in REFERENCE_RULES)
+        raise ValueError(f"SegmentationStream: references must be one of {known}; got {references!r}")
+    return rule, bool(plus)
 
 
 def _options(defaults: EnvOptions, given: dict) -> EnvOptions:

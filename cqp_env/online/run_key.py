@@ -5,7 +5,7 @@ What it covers: the scenario's content (segments, their sources as resolved for 
 drive or its stand-in, the simulated profile's knobs or the prepared folder's manifest — world seeds,
 blends and knobs, recovery frames, metrics), the env options after overrides with the loss they resolve
 to, the perception models and settings (for frame segments), the learner with all its hyperparameters,
-and the run seed, and for a user's policy the digest of its source file. The scenario's name, description, learner list and seed list are not in it: they
+and the run seed, the reference rule when it is not the thesis's, and for a user's policy the digest of its source file. The scenario's name, description, learner list and seed list are not in it: they
 choose runs, not what a run computes.
 """
 from __future__ import annotations
@@ -41,6 +41,8 @@ def run_key(env, learner, seed: int) -> dict:
         "learner": repr(learner),
         "seed": int(seed),
     }
+    if env.references != "thesis":  # left out at the default, so keys written before the option existed still hold
+        fields["references"] = env.references
     source = None if isinstance(learner, str) else learners.source_digest(learner)  # an oracle names its budget
     if source is not None:  # a user's policy (`--import`): an edited file is a new run
         fields["learner_source"] = source

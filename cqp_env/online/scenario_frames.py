@@ -8,11 +8,14 @@ else from the previous source's continuation (its frames after the previous segm
 through that range when the source has no more).
 
 The stream's seed changes the random problems drawn and the blend draws; prepared frames stay the same.
+A frame segment's reference labels follow the reference rule `references` names
+(`perception.references.rule_references`: `thesis`, the problems' own, by default); random problems keep theirs.
 Each segment's world seed (`Scenario.world_seeds`: its own `seed`, or under a range of worlds the one run
 seed k gives it) decides its simulated world and seeds its random problems.
 """
 from __future__ import annotations
 
+import copy
 import os
 import warnings
 from dataclasses import dataclass, replace
@@ -21,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from cqp_env.crf import random_problem
+from cqp_env.perception.references import REFERENCE_RULES, rule_references
 from cqp_env.online.source_problems import SourceProblems, require_scans
 from cqp_env.scenarios import Scenario, knob_defaults
 
@@ -69,8 +73,11 @@ class ScenarioFrames:
     chooses the worlds when the scenario takes them from a range (`Scenario.world_seeds`).
     """
 
-    def __init__(self, scenario: Scenario, seed: int = 0, cache_dir=None, sources=None, run_seed=None):
-        self.scenario, self.seed = scenario, int(seed)
+    def __init__(self, scenario: Scenario, seed: int = 0, cache_dir=None, sources=None, run_seed=None,
+                 references: str = "thesis"):
+        if references not in REFERENCE_RULES:
+            raise ValueError(f"references: unknown rule {references!r} (known: {', '.join(REFERENCE_RULES)})")
+        self.scenario, self.seed, self.references = scenario, int(seed), references
         self.world_seeds = scenario.world_seeds(run_seed)  # of each segment
         self.cache_dir = Path(cache_dir).expanduser() if cache_dir else default_cache_dir()
         # (spec, world seed) each segment reads, resolved once: a KITTI drive is looked for on disk here, not per frame
@@ -119,6 +126,9 @@ class ScenarioFrames:
                 position = segment.start + j
             source = self._source(origin)
             problem, labels = source.load(position)
+            if self.references != "thesis":
+                problem = copy.copy(problem)
+                problem.agree, problem.differ = rule_references(problem, self.references)
         return ScenarioFrame(index, segment.name, self.scenario.segments[origin].name, k > 0 and j == 0,
                            len(passed) > 0, since, problem, labels, source, position)
 

@@ -45,17 +45,25 @@ def associate_superpixels(
     on_ground = laser_hit & (2 * ground_points > points)
 
     group = np.full(m, -1, dtype=np.int64)
-    clustered = cluster >= 0
-    if clustered.any():
-        n_clusters = int(cluster.max()) + 1
-        keys, counts = np.unique(sp[clustered] * n_clusters + cluster[clustered], return_counts=True)
-        owner_sp, owner_cluster = keys // n_clusters, keys % n_clusters
-        # the largest count per superpixel comes last after sorting by (superpixel, count)
-        order = np.lexsort((counts, owner_sp))
-        last = np.r_[owner_sp[order][1:] != owner_sp[order][:-1], True]
-        best = order[last]
-        best_sp, best_cluster, best_count = owner_sp[best], owner_cluster[best], counts[best]
-        keep = (best_count >= min_points) & (best_count >= min_share * points[best_sp])
-        _, compact = np.unique(best_cluster[keep], return_inverse=True)
-        group[best_sp[keep]] = compact
+    best_sp, best_cluster, best_count = majority_cluster(sp, cluster)
+    keep = (best_count >= min_points) & (best_count >= min_share * points[best_sp])
+    _, compact = np.unique(best_cluster[keep], return_inverse=True)
+    group[best_sp[keep]] = compact
     return LaserAssociation(laser_hit, on_ground, group, points)
+
+
+def majority_cluster(sp: np.ndarray, cluster: np.ndarray):
+    """(superpixels, the cluster with most of their points, that count) over the points with a cluster (id ≥ 0);
+    `sp` is each point's superpixel. Ties go to the cluster of higher id."""
+    clustered = cluster >= 0
+    if not clustered.any():
+        empty = np.zeros(0, dtype=np.int64)
+        return empty, empty, empty
+    n_clusters = int(cluster.max()) + 1
+    keys, counts = np.unique(sp[clustered] * n_clusters + cluster[clustered], return_counts=True)
+    owner_sp, owner_cluster = keys // n_clusters, keys % n_clusters
+    # the largest count per superpixel comes last after sorting by (superpixel, count)
+    order = np.lexsort((counts, owner_sp))
+    last = np.r_[owner_sp[order][1:] != owner_sp[order][:-1], True]
+    best = order[last]
+    return owner_sp[best], owner_cluster[best], counts[best]

@@ -24,6 +24,7 @@ from cqp_env.perception.features import colour_features, superpixel_features, te
 from cqp_env.perception.graph import build_graph, graph_layout
 from cqp_env.perception.ground_truth import superpixel_ground_truth
 from cqp_env.perception.ground import GroundPlane, GroundPlaneError, fit_ground_plane, nominal_ground_plane
+from cqp_env.perception.laser_geometry import pixel_rays, sky_view, superpixel_laser_stats
 from cqp_env.perception.projection import ImageProjection, project_to_image
 from cqp_env.perception.references import agree_labels, differ_sets
 from cqp_env.perception.superpixels import slic_superpixels, superpixel_centroids, superpixel_sizes
@@ -33,7 +34,9 @@ from cqp_env.core.problem import FrameProblem
 # the models (fcn: torch, plda: scikit-learn) are imported inside the functions that use them: they take seconds
 # to load and `cqp-env --help` must not pay for it
 
-PIPELINE_VERSION = 2  # bump when a change alters the problems built from the same settings (2: OpenCV SLIC, numpy RANSAC)
+# bump when a change alters the problems built from the same settings (2: OpenCV SLIC, numpy RANSAC; 3: the
+# per-superpixel laser geometry `laser_stats`, every other field as in 2)
+PIPELINE_VERSION = 3
 
 
 @dataclass(frozen=True)
@@ -56,10 +59,14 @@ class PerceptionSettings:
     segment_min_points: int = 3  # a superpixel joins a laser segment with ≥ this many of its points
     segment_min_share: float = 0.5  # ... that are ≥ this share of all its laser points
     seed: int = 0  # RANSAC sampling
+    laser_top_deg: float = 2.0  # elevation of the top laser ring (HDL-64E: +2° to −24.8°); above it no return is no evidence
+    shape_neighbours: int = 10  # points whose covariance gives a laser point's local shape (laser_geometry)
+    shape_radius: float = 0.5  # ... found within this distance (m)
 
     def __post_init__(self):
         positive = ("n_segments", "compactness", "neighbours", "ground_distance", "ground_height_tolerance",
-                    "ground_max_tilt_deg", "cluster_radius", "cluster_min_points", "max_range", "segment_min_points")
+                    "ground_max_tilt_deg", "cluster_radius", "cluster_min_points", "max_range", "segment_min_points",
+                    "shape_neighbours", "shape_radius")
         for f in fields(self):
             value = getattr(self, f.name)
             kind = bool if f.type == "bool" else int if f.type == "int" else float
@@ -208,6 +215,7 @@ def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels)
     (layout, layout_seconds), layout_wait = _joined(layout_job)
     edges, dissim, zeta = build_graph(image, superpixels, m, centroids, size, features, layout=layout)
     lap("graph", beside=layout_seconds, waited=layout_wait)
+    laser_stats = None
     if scan is None:  # a scanless frame: no laser segments, no ground plane and no reference labels
         laser, laser_meta = no_laser(m), {"laser": False, "laser_points": 0, "laser_clusters": 0, "laser_groups": 0}
         agree, differ = np.full(m, -1, dtype=np.int64), np.zeros((m, N_CLASSES), dtype=bool)
@@ -216,6 +224,8 @@ def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels)
         laser, laser_meta = laser_side.association, {"laser": True, **laser_side.meta()}
     lap("laser", beside=laser_seconds)
     if scan is not None:
+        laser_stats = laser_geometry(frame, superpixels, m, settings, laser_side)
+        lap("laser_geometry")
         agree = agree_labels(plda, fcn, laser.laser_hit, laser.on_ground)
         differ = differ_sets(fcn, laser.laser_hit, laser.on_ground)
     gt, ground_truth = superpixel_ground_truth(frame, superpixels, m, settings.min_depth)
@@ -227,7 +237,7 @@ def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels)
     }
     return FrameProblem(unary=unary, edges=edges, dissim=dissim, group=laser.group, laser_hit=laser.laser_hit,
                         on_ground=laser.on_ground, fcn=fcn, plda=plda, agree=agree, differ=differ, gt=gt,
-                        size=size, superpixels=superpixels, meta=meta)
+                        size=size, superpixels=superpixels, meta=meta, laser_stats=laser_stats)
 
 
 _THREADS = {}
@@ -302,6 +312,20 @@ def laser_scan(frame, image_shape, settings: PerceptionSettings) -> LaserScan:
     cluster[~ground] = euclidean_clusters(points[projection.index[~ground]], settings.cluster_radius,
                                           settings.cluster_min_points)
     return LaserScan(plane, points, projection, cluster)
+
+
+def laser_geometry(frame, superpixels: np.ndarray, m: int, settings: PerceptionSettings,
+                   laser: LaserScan) -> np.ndarray:
+    """The frame's FrameProblem.laser_stats: every return of the scan (at any range) counted on its superpixel,
+    the sky view below the top ring, and the local geometry of the non-ground points the camera sees."""
+    every = project_to_image(frame.calib, frame.points, superpixels.shape, settings.min_depth)
+    returns = np.bincount(superpixels[every.row, every.col], minlength=m)
+    view = sky_view(pixel_rays(frame.calib, superpixels.shape), superpixels, m, laser.plane.normal, settings.laser_top_deg)
+    projected = laser.points[laser.projection.index]
+    return superpixel_laser_stats(superpixels, m, laser.projection.row, laser.projection.col, projected,
+                                  laser.plane.inliers[laser.projection.index], laser.cluster,
+                                  laser.plane.signed_distance(projected), returns, view,
+                                  settings.shape_neighbours, settings.shape_radius)
 
 
 def laser_constraints(frame, superpixels: np.ndarray, m: int, settings: PerceptionSettings,
