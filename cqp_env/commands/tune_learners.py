@@ -22,6 +22,10 @@ def configure(parser):
     parser.add_argument("--out", required=True, metavar="DIR",
                         help="folder of the searches (DIR/<loss>/<learner>.yaml and journals) and DIR/learners.yaml")
     parser.add_argument("--trials", type=int, default=12, help="finished trials per search (default 12)")
+    parser.add_argument("--backend", choices=("local", "ray"), default="local",
+                        help="local: trials on a process pool on this machine (default); ray: trials as tasks on a Ray "
+                             "cluster, --workers of them at once (docs/ray.md)")
+    parser.add_argument("--address", help="Ray cluster address (default: start a local Ray of --workers CPUs)")
 
 
 def run(args) -> int:
@@ -29,7 +33,8 @@ def run(args) -> int:
                if sys.argv[1:2] == ["tune-learners"] else "")
     data = tune_learners(training_scenarios(args), args.out, args.loss, args.learners, args.trials, args.workers,
                          seed_range(args.choose, "--choose"), seed_range(args.score, "--score"),
-                         cache_dir=search_cache(args), command=command)
+                         cache_dir=search_cache(args), command=command, backend=args.backend, address=args.address,
+                         imports=args.imports)
     for loss, entry in data["losses"].items():
         for name, row in entry["learners"].items():
             held = row["held_out"]

@@ -22,13 +22,15 @@ learned before it) over every frame adagrad-reset reaches, over the training sce
 seeds (run seed k gives segment i the world 1000 + 10·k + i). The best trial is then scored on the held-out
 run seeds, beside the thesis's setting and the frozen Θ = 1 on the same worlds.
 
-Trials run in parallel on a local process pool (one thread each); the study lives in an Optuna journal
-file beside the output (`<out>.journal`), so an interrupted search resumes where it stopped.
+Trials run in parallel on a local process pool (one thread each) or as Ray jobs (`backend="ray"`,
+cqp_env.runs.ray_backend: each trial's score comes back as a value); the study lives on the driver in an Optuna
+journal file beside the output (`<out>.journal`), so an interrupted search resumes where it stopped.
 """
 from __future__ import annotations
 
 import dataclasses
 import datetime
+import functools
 import os
 import time
 import warnings
@@ -48,6 +50,9 @@ from cqp_env.scenarios import load_scenario
 from cqp_env.core.storage import write_text_atomic
 import learners
 from cqp_env.online.env import SegmentationStream
+from cqp_env.online.scenario_frames import default_cache_dir
+from cqp_env.runs import ray_backend
+from cqp_env.runs.frame_sets import world_frame_sets
 from cqp_env.runs.runner import run_episode
 # optuna and torch are imported inside the functions that use them: each takes seconds to load and `cqp-env --help` must not pay for it
 
@@ -177,6 +182,15 @@ def score(scenarios, setting: Setting, seeds, cache_dir=None) -> float:
     return float(np.mean(accuracies))
 
 
+def trial_outcome(scenarios, setting: Setting, seeds, cache_dir=None) -> tuple:
+    """(score, None) of a trial, or (None, why) when its setting drives the loss to overflow: that trial fails, the
+    search goes on."""
+    try:
+        return score(scenarios, setting, seeds, cache_dir), None
+    except FloatingPointError as error:
+        return None, str(error)
+
+
 def training_scenarios(paths, worlds=None) -> list:
     """The training scenarios, on training worlds (the file's `worlds:` or `worlds`); any other range is refused."""
     scenarios = []
@@ -192,12 +206,14 @@ def training_scenarios(paths, worlds=None) -> list:
 
 def tune(paths, out, trials: int, workers: int = 2, choose=CHOOSE_SEEDS, held_out=SCORE_SEEDS, worlds=None,
          cache_dir=None, command: str = "", sampler_seed: int = 0, timeout: float | None = None,
-         progress: bool = True, search=None) -> dict:
+         progress: bool = True, search=None, backend: str = "local", address: str | None = None, imports=()) -> dict:
     """Run (or resume) `search` (default LossSearch) to `trials` finished trials (or until `timeout` seconds
-    have passed, when no new trial starts), score the best on the held-out seeds and write `out` — the loss
-    file, or for a LearnerSearch the learner's chosen spec — with the search record; returns the record."""
-    import optuna
-
+    have passed, when no new trial starts), `workers` at once on a local pool or on Ray (the cluster at `address`,
+    else a local Ray of `workers` CPUs; `imports`, the resolved `--import` items, go to its workers: a local pool
+    forks with them), score the best on the held-out seeds and write `out` — the loss file, or for a LearnerSearch
+    the learner's chosen spec — with the search record; returns the record."""
+    if backend not in ("local", "ray"):
+        raise ValueError(f"backend must be 'local' or 'ray', got {backend!r}")
     if int(trials) < 1 or int(workers) < 1:
         raise ValueError(f"trials and workers must be ≥ 1, got trials={trials!r}, workers={workers!r}")
     choose, held_out = tuple(int(s) for s in choose), tuple(int(s) for s in held_out)
@@ -210,13 +226,13 @@ def tune(paths, out, trials: int, workers: int = 2, choose=CHOOSE_SEEDS, held_ou
             scenario.world_seeds(seed)
     search = search or LossSearch()
     study = _study(Path(out), scenarios, choose, sampler_seed, search)
-    with ProcessPoolExecutor(max_workers=int(workers), initializer=_one_thread) as pool:
-        _search(study, pool, search, scenarios, choose, int(trials), int(workers), cache_dir, timeout, progress)
+    trials_of = _RayTrials if backend == "ray" else _PoolTrials
+    with trials_of(scenarios, int(workers), cache_dir, address, tuple(imports)) as evaluate:
+        _search(study, evaluate, search, choose, int(trials), int(workers), timeout, progress)
         tuned = search.setting(study.best_trial.params)
         settings = {"tuned": tuned, search.start: search.setting(search.first()),
                     "frozen": Setting(tuned.weights, "frozen")}
-        futures = {name: pool.submit(score, scenarios, s, held_out, cache_dir) for name, s in settings.items()}
-        scores = {name: f.result() for name, f in futures.items()}
+        scores = evaluate.scores(settings, held_out)
     record = _record(study, search, scenarios, choose, held_out, scores, tuned, command, sampler_seed)
     if isinstance(search, LearnerSearch):
         write_text_atomic(Path(out), yaml.safe_dump({"learner": tuned.learner, "loss": search.loss.record(),
@@ -254,35 +270,150 @@ def _study(out: Path, scenarios, choose, sampler_seed: int, search):
     return study
 
 
-def _search(study, pool, search, scenarios, choose, trials, workers, cache_dir, timeout, progress):
-    """Ask, evaluate on the pool (up to `workers` trials at once) and tell, until `trials` trials are complete
-    or `timeout` seconds have passed (trials already started are finished)."""
+def _search(study, evaluate, search, choose, trials, workers, timeout, progress):
+    """Ask, evaluate (up to `workers` trials at once) and tell, until `trials` trials are complete or `timeout`
+    seconds have passed (trials already started are finished)."""
     from optuna.trial import TrialState
 
-    deadline = time.monotonic() + timeout if timeout is not None else float("inf")
     done = len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
-    pending = {}
     with tqdm(total=trials, initial=min(done, trials), desc=search.label, unit="trial", disable=not progress) as bar:
-        while done + len(pending) < trials or pending:
-            while len(pending) < workers and done + len(pending) < trials and time.monotonic() < deadline:
-                trial = study.ask()
-                setting = search.setting(search.suggest(trial))
-                pending[pool.submit(score, scenarios, setting, choose, cache_dir)] = trial
+        evaluate.search(_Trials(study, search, trials, workers, timeout, done, bar), choose, bar)
+
+
+class _Trials:
+    """A search's ask and tell: at most `workers` trials out, none asked once `trials` are complete or out, or
+    after the deadline; `done` trials complete so far, the best value shown on `bar`."""
+
+    def __init__(self, study, search, trials, workers, timeout, done, bar):
+        self.study, self.search, self.trials, self.workers, self.bar = study, search, trials, workers, bar
+        self.deadline = time.monotonic() + timeout if timeout is not None else float("inf")
+        self.done, self.out = done, 0
+
+    def ask(self):
+        """(trial, setting) of the next trial, or None when no trial may start now."""
+        if self.out >= self.workers or self.done + self.out >= self.trials or time.monotonic() >= self.deadline:
+            return None
+        trial = self.study.ask()
+        self.out += 1
+        return trial, self.search.setting(self.search.suggest(trial))
+
+    def tell(self, trial, outcome) -> bool:
+        """Tell the study a trial's outcome (`trial_outcome`); whether it completed (a failed one is said, and the
+        search goes on)."""
+        from optuna.trial import TrialState
+
+        self.out -= 1
+        value, failure = outcome
+        if failure is not None:
+            tqdm.write(f"trial {trial.number} failed: {failure}")
+            self.study.tell(trial, state=TrialState.FAIL)
+            return False
+        self.study.tell(trial, value)
+        self.done += 1
+        self.bar.set_postfix(best=f"{self.study.best_value:.4f}")
+        return True
+
+
+class _PoolTrials:
+    """Trials and scores on a local pool of `workers` one-thread processes."""
+
+    def __init__(self, scenarios, workers: int, cache_dir=None, address=None, imports=()):
+        self.scenarios, self.workers, self.cache_dir = scenarios, workers, cache_dir
+
+    def __enter__(self):
+        self.pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_one_thread)
+        return self
+
+    def __exit__(self, *exc):
+        self.pool.shutdown(cancel_futures=True)
+
+    def search(self, state: _Trials, seeds, bar):
+        pending = {}
+        while True:
+            for trial, setting in iter(state.ask, None):
+                pending[self.pool.submit(trial_outcome, self.scenarios, setting, seeds, self.cache_dir)] = trial
             if not pending:
-                break
+                return
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
             for future in finished:
-                trial = pending.pop(future)
-                try:
-                    value = future.result()
-                except FloatingPointError as error:  # a setting that drives the loss to overflow fails, the search goes on
-                    tqdm.write(f"trial {trial.number} failed: {error}")
-                    study.tell(trial, state=TrialState.FAIL)
-                    continue
-                study.tell(trial, value)
-                done += 1
-                bar.update()
-                bar.set_postfix(best=f"{study.best_value:.4f}")
+                if state.tell(pending.pop(future), future.result()):
+                    bar.update()
+
+    def scores(self, settings: dict, seeds) -> dict:
+        futures = {name: self.pool.submit(score, self.scenarios, setting, seeds, self.cache_dir)
+                   for name, setting in settings.items()}
+        return {name: future.result() for name, future in futures.items()}
+
+
+class _RayTrials:
+    """Trials and scores as Ray jobs (cqp_env.runs.ray_backend): the study stays on the driver, a trial's frames go
+    through the object store and its score comes back as a value; the next trial is asked when one lands."""
+
+    def __init__(self, scenarios, workers: int, cache_dir=None, address=None, imports=()):
+        self.scenarios, self.cache = scenarios, Path(cache_dir).expanduser() if cache_dir else default_cache_dir()
+        self.imports = imports
+        self.connection = ray_backend.connected(address, workers)
+        self.frame_sets = {}  # run seeds -> the frame sets their worlds read, of every scenario
+
+    def __enter__(self):
+        self.connection.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        return self.connection.__exit__(*exc)
+
+    def _job(self, label: str, work, setting: Setting, seeds, land):
+        seeds = tuple(seeds)
+        if seeds not in self.frame_sets:
+            self.frame_sets[seeds] = search_frame_sets(self.scenarios, seeds)
+        sets = self.frame_sets[seeds]
+        return ray_backend.Job(label, sets, self.cache, RemoteTrial(work, tuple(self.scenarios), setting, seeds, sets),
+                               land, self.imports)
+
+    def search(self, state: _Trials, seeds, bar):
+        def job(asked):
+            trial, setting = asked
+            return self._job(f"trial {trial.number} of {state.search.label}", trial_outcome, setting, seeds,
+                             functools.partial(land, trial))
+
+        def land(trial, outcome):
+            if not state.tell(trial, outcome):  # the bar counts it; the trial asked in its place is one more
+                bar.total += 1
+            return [job(asked) for asked in iter(state.ask, None)]
+
+        first = [job(asked) for asked in iter(state.ask, None)]
+        if first:
+            ray_backend.run_jobs(first, bar=bar)
+
+    def scores(self, settings: dict, seeds) -> dict:
+        scores = {}
+        ray_backend.run_jobs([self._job(f"held-out score of {name}", score, s, seeds,
+                                        functools.partial(scores.__setitem__, name)) for name, s in settings.items()])
+        return {name: scores[name] for name in settings}
+
+
+def search_frame_sets(scenarios, seeds) -> list:
+    """The frame sets a score over scenarios × run seeds reads, each once."""
+    return list(dict.fromkeys(f for scenario in scenarios for k in seeds for f in world_frame_sets(scenario, k)))
+
+
+@dataclass(frozen=True)
+class RemoteTrial:
+    """`work(scenarios, setting, seeds, node cache)` on a Ray worker, after checking that the node reads the frame
+    sets the driver sent (a KITTI drive absent on that node would put its stand-in in its place)."""
+
+    work: object
+    scenarios: tuple
+    setting: Setting
+    seeds: tuple
+    frame_sets: list  # the driver's
+
+    def __call__(self, cache):
+        here = search_frame_sets(self.scenarios, self.seeds)
+        if here != self.frame_sets:
+            raise RuntimeError(f"this node's frame sets {[f.label for f in here]} differ from the driver's "
+                               f"{[f.label for f in self.frame_sets]} (a KITTI drive that differs between the nodes)")
+        return self.work(list(self.scenarios), self.setting, self.seeds, cache)
 
 
 def _record(study, search, scenarios, choose, held_out, scores, tuned: Setting, command, sampler_seed) -> dict:
