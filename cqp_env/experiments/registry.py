@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import difflib
 
-from cqp_env.experiments import dusk_headroom, flagship, headroom, learners_switch, real_classifiers
+from cqp_env.experiments import (camera_bounds, dusk_headroom, flagship, headroom, learners_switch,
+                                  real_classifiers, world_agreement)
 
 EXPERIMENTS = {
     "learners": learners_switch,
@@ -11,6 +12,8 @@ EXPERIMENTS = {
     "headroom": headroom,
     "dusk-headroom": dusk_headroom,
     "real-classifiers": real_classifiers,
+    "world-agreement": world_agreement,
+    "camera-bounds": camera_bounds,
 }
 
 # the last commit that holds the scripts removed once their pages became records (`git show GONE:benchmarks/…`)
@@ -30,10 +33,12 @@ RECORDS = {
                                "cqp-env sweep, oracle and leaderboard on world version 1"),
     "world-calibration-2026-12-18": ("docs/results/2026-12-18-world-calibration.md",
                                      "the world calibrated against real KITTI, knobs K1–K3, attempts 1–3",
-                                     "benchmarks/calibrate_standins.py, camera_bounds.py, world_agreement.py"),
+                                     "benchmarks/calibrate_standins.py; camera_bounds.py and world_agreement.py, now "
+                                     "experiments camera-bounds and world-agreement"),
     "world-calibration-2026-12-24": ("docs/results/2026-12-24-world-calibration.md",
                                      "the world calibrated further (K4, K5), attempts 5–9, the classifiers retrained",
-                                     "benchmarks/calibrate_standins.py, camera_bounds.py --light, world_agreement.py"),
+                                     "benchmarks/calibrate_standins.py; camera_bounds.py --light and world_agreement.py, "
+                                     "now experiments camera-bounds and world-agreement"),
     "freeze-2026-12-24": ("docs/results/2026-12-24-freeze.md",
                           "what the evaluation runs ran: code, world, models, losses, tuned specs",
                           "benchmarks/freeze_record.py --out docs/results/2026-12-24-freeze.json"),
