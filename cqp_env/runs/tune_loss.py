@@ -232,7 +232,8 @@ def tune(paths, out, trials: int, workers: int = 2, choose=CHOOSE_SEEDS, held_ou
         tuned = search.setting(study.best_trial.params)
         settings = {"tuned": tuned, search.start: search.setting(search.first()),
                     "frozen": Setting(tuned.weights, "frozen")}
-        scores = evaluate.scores(settings, held_out)
+        with tqdm(total=len(settings), desc=f"{search.label}: held out", unit="score", disable=not progress) as bar:
+            scores = evaluate.scores(settings, held_out, bar)
     record = _record(study, search, scenarios, choose, held_out, scores, tuned, command, sampler_seed)
     if isinstance(search, LearnerSearch):
         write_text_atomic(Path(out), yaml.safe_dump({"learner": tuned.learner, "loss": search.loss.record(),
@@ -339,10 +340,14 @@ class _PoolTrials:
                 if state.tell(pending.pop(future), future.result()):
                     bar.update()
 
-    def scores(self, settings: dict, seeds) -> dict:
+    def scores(self, settings: dict, seeds, bar) -> dict:
         futures = {name: self.pool.submit(score, self.scenarios, setting, seeds, self.cache_dir)
                    for name, setting in settings.items()}
-        return {name: future.result() for name, future in futures.items()}
+        scores = {}
+        for name, future in futures.items():
+            scores[name] = future.result()
+            bar.update()
+        return scores
 
 
 class _RayTrials:
@@ -385,10 +390,11 @@ class _RayTrials:
         if first:
             ray_backend.run_jobs(first, bar=bar)
 
-    def scores(self, settings: dict, seeds) -> dict:
+    def scores(self, settings: dict, seeds, bar) -> dict:
         scores = {}
         ray_backend.run_jobs([self._job(f"held-out score of {name}", score, s, seeds,
-                                        functools.partial(scores.__setitem__, name)) for name, s in settings.items()])
+                                        functools.partial(scores.__setitem__, name)) for name, s in settings.items()],
+                             bar=bar)
         return {name: scores[name] for name in settings}
 
 
