@@ -15,11 +15,17 @@ True
 """
 from __future__ import annotations
 
+import argparse
+import copy
 import warnings
 
 import numpy as np
 
-from cqp_env.core.classes import CLASS_NAMES, N_CLASSES
+from cqp_env.core.classes import CLASS_NAMES, N_CLASSES, UNLABELLED
+from cqp_env.online.env import reference_option
+from cqp_env.online.reference_guard import ReferenceGuard
+from cqp_env.online.scenario_frames import ScenarioFrames
+from cqp_env.scenarios import cut_mapping, load_scenario, scenario_path
 # scipy.stats is imported inside rank_agreement: it is slow to load and only the oracle's ranking needs it
 
 LINE_POINTS = 4         # Θs on the line from the frozen Θ to the oracle's, both ends included
@@ -82,5 +88,68 @@ def rank_agreement(losses, accuracies) -> float:
         return float(spearmanr(-losses[finite], accuracies[finite]).statistic)
 
 
+def option_quality(scenario, references: str, run_seed: int = 0, cache_dir=None) -> dict:
+    """{segment: reference_quality} of a scenario's frames for one run seed under the env's `references` option
+    (a rule, optionally `+guard`). Under `+guard` each frame counts with the sets the guard drops once it has
+    taken that frame in (in the env a frame is served in up to B windows, each with the guard's state then)."""
+    rule, guarded = reference_option(references)
+    frames = ScenarioFrames(load_scenario(scenario), cache_dir=cache_dir, run_seed=run_seed, references=rule)
+    guard = ReferenceGuard() if guarded else None
+    problems, truth = {}, {}
+    for index in range(len(frames)):
+        frame = frames.frame(index)
+        problem = frame.problem
+        if guard is not None:
+            guard.observe_problem(problem)
+            problem = copy.copy(problem)
+            problem.agree = guard.apply(problem.agree)
+        problems.setdefault(frame.segment, []).append(problem)
+        truth.setdefault(frame.segment, []).append(truth_weights(problem, frame.pixel_labels))
+    return {segment: reference_quality(problems[segment], truth[segment]) for segment in problems}
+
+
+def truth_weights(problem, pixel_labels=None) -> np.ndarray:
+    """m×7 ground-truth area of each superpixel per class: its labelled pixels of each class where a label image
+    is given, else its size on its majority class (the weights `oracle.class_weights` gives, which imports this
+    module and so cannot be imported here)."""
+    if pixel_labels is None:
+        known = problem.gt >= 0
+        return np.where(known[:, None] & (problem.gt[:, None] == np.arange(N_CLASSES)), problem.size[:, None], 0.0)
+    known = np.asarray(pixel_labels) != UNLABELLED
+    pairs = problem.superpixels[known].astype(np.int64), np.asarray(pixel_labels)[known].astype(np.int64)
+    weights = np.zeros((problem.m, N_CLASSES))
+    np.add.at(weights, pairs, 1.0)
+    return weights
+
+
+def main(argv=None):
+    """`python -m cqp_env.signal_quality SCENARIO [--worlds RANGE] [--frames N] [--seeds K...] [--references
+    OPTION...]`: the references' area share and accuracy per segment, option and seed, as a Markdown table."""
+    parser = argparse.ArgumentParser(prog="python -m cqp_env.signal_quality", description=main.__doc__)
+    parser.add_argument("scenario")
+    parser.add_argument("--worlds", default=None, help="training | calibration | evaluation (default: the scenario's)")
+    parser.add_argument("--frames", type=int, default=None, help="cut every segment to its first N frames")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0])
+    parser.add_argument("--references", nargs="+", default=["thesis", "laser", "laser-plda", "thesis+guard"])
+    parser.add_argument("--cache", default=None, help="prepared-frame cache (default: $CQP_ENV_CACHE or ~/.cache/cqp-env)")
+    args = parser.parse_args(argv)
+    mapping = cut_mapping(load_scenario(scenario_path(args.scenario)), args.frames)
+    if args.worlds:
+        mapping["worlds"] = args.worlds
+    print("| segment | references | seed | area | accuracy | per class: accuracy (share of the reference area) | S_differ error |")
+    print("|---|---|---|---|---|---|---|")
+    for seed in args.seeds:
+        for references in args.references:
+            for segment, quality in option_quality(mapping, references, seed, args.cache).items():
+                classes = ", ".join(f"{name} {value['accuracy']:.2f} ({value['share']:.2f})"
+                                    for name, value in quality["classes"].items() if value["share"] > 0)
+                print(f"| {segment} | {references} | {seed} | {quality['area_share']:.3f} | {quality['accuracy']:.3f} "
+                      f"| {classes} | {quality['differ']['error']:.3f} |")
+
+
 def _ratio(part, whole) -> float:
     return float(part / whole) if whole > 0 else float("nan")
+
+
+if __name__ == "__main__":
+    main()

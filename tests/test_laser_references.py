@@ -193,8 +193,8 @@ def test_the_guard_drops_a_set_while_the_laser_contradicts_it_and_restores_it_af
     agree = np.full(20, VEGETATION)
     size = np.ones(20)
 
-    def frame(contradicted):  # 20 vegetation references witnessed, `contradicted` of them shown as ground
-        return agree, np.r_[np.full(contradicted, GROUND), np.full(20 - contradicted, VEGETATION)], size
+    def frame(contradicted):  # 20 vegetation references witnessed, `contradicted` of them shown as building
+        return agree, np.r_[np.full(contradicted, BUILDING), np.full(20 - contradicted, VEGETATION)], size
 
     states = [bool(guard.observe(*frame(k))[VEGETATION]) for k in (2, 16, 16, 8, 4, 2, 18)]
     # drift over the last two frames: 0.1, 0.45, 0.8, 0.6, 0.3, 0.15, 0.5
@@ -207,6 +207,9 @@ def test_the_guard_drops_a_set_while_the_laser_contradicts_it_and_restores_it_af
     assert guard.dropped_names() == ["vegetation"]
     few = ReferenceGuard(window=1, min_witnessed=30)
     assert not few.observe(*frame(20)).any()  # 20 witnessed superpixels are too few to decide
+    grass = ReferenceGuard(window=1, min_witnessed=1)
+    grass.observe(agree, np.full(20, GROUND), size)  # ground under vegetation neither confirms nor contradicts it
+    assert np.isnan(grass.drift()[VEGETATION]) and not grass.dropped.any()
 
 
 def test_the_reference_option_names_a_rule_and_an_optional_guard():
@@ -260,3 +263,27 @@ def test_the_guard_drops_building_references_the_laser_contradicts(prepared):
     losses, dropped = _trajectory(SegmentationStream(prepared, references="thesis+guard"))
     assert all(names == ["building"] for names in dropped)
     assert losses != _trajectory(SegmentationStream(prepared))[0]
+
+
+def test_truth_weights_are_the_oracles_class_weights():
+    from cqp_env.oracle import class_weights
+    from cqp_env.signal_quality import truth_weights
+
+    problem = _frame_problem()
+    problem.gt = np.array([0, 1, -1, 3, 4, 5, 6])
+    problem.superpixels = np.tile(np.arange(problem.m, dtype=np.int32), (3, 2))
+    pixels = RNG.choice([0, 1, 2, 3, 4, 5, 6, 255], size=problem.superpixels.shape).astype(np.uint8)
+    np.testing.assert_array_equal(truth_weights(problem, pixels), class_weights(problem, pixels))
+    np.testing.assert_array_equal(truth_weights(problem), class_weights(problem))
+
+
+def test_option_quality_scores_the_references_each_option_gives(prepared):
+    from cqp_env.signal_quality import option_quality, reference_quality, truth_weights
+
+    folder = prepared["segments"][0]["source"].removeprefix("prepared:")
+    problems = [FrameProblem.load(cache.frame_path(folder, i)) for i in range(4)]
+    thesis = option_quality(prepared, "thesis")["s"]
+    assert json.dumps(thesis) == json.dumps(reference_quality(problems, [truth_weights(p) for p in problems]))  # NaN too
+    guarded = option_quality(prepared, "thesis+guard")["s"]
+    assert thesis["classes"]["building"]["share"] > 0 and guarded["classes"]["building"]["share"] == 0
+    assert guarded["area_share"] < thesis["area_share"]

@@ -3,7 +3,8 @@ and restored when it recovers (docs/oracle.md "Laser references").
 
 Per class p its drift statistic is the contradicted share of S_p's witnessed area over the last `window`
 frames of the stream: the area of S_p's superpixels on which the laser's geometry shows another class
-(`perception.references.laser_classes`), over the area of those on which it shows any class. S_p is dropped
+(`perception.references.laser_classes`), over the area of those on which it shows any class (ground under a
+vegetation reference shows neither: grass lies on the ground plane). S_p is dropped
 while that share exceeds `drop` and restored once it falls below `restore` (< drop, so that it does not
 flicker); a class witnessed on less than `min_witnessed` superpixels over the window keeps its state. For
 ground, vegetation and building the laser is the only independent witness (the FCN reports pedestrians and
@@ -15,7 +16,7 @@ from collections import deque
 
 import numpy as np
 
-from cqp_env.core.classes import CLASS_NAMES, N_CLASSES
+from cqp_env.core.classes import CLASS_NAMES, GROUND, N_CLASSES, VEGETATION
 from cqp_env.perception.references import laser_classes
 
 # chosen on training worlds (docs/results/2026-12-25-laser-references.md)
@@ -39,7 +40,7 @@ class ReferenceGuard:
         """Take in a new frame (its agree labels, the classes its laser shows (−1 none), superpixel sizes) and
         return the classes dropped from now on (bool per class)."""
         agree, shown, size = np.asarray(agree), np.asarray(shown), np.asarray(size, dtype=np.float64)
-        witnessed = (agree >= 0) & (shown >= 0)
+        witnessed = (agree >= 0) & (shown >= 0) & ~((agree == VEGETATION) & (shown == GROUND))
         contradicted = witnessed & (shown != agree)
         self.recent.append(np.stack([
             np.bincount(agree[contradicted], weights=size[contradicted], minlength=N_CLASSES),
