@@ -1,9 +1,8 @@
 """Render example frames of the simulated world to PNG: image, label overlay, and the scan projected
-into the image coloured by range, for looking at what the generator makes; or, with --stats, print
-each profile's class shares (pixels) and mean image colour as a Markdown table.
+into the image coloured by range, for looking at what the generator makes (a viewer: the profiles' class shares
+are experiment profile-shares).
 
     .venv/bin/python benchmarks/render_synthetic.py --out out/synthetic-examples --frames 0 40
-    .venv/bin/python benchmarks/render_synthetic.py --stats --seed 3 --frames 0 60 --resolution 2
 """
 from __future__ import annotations
 
@@ -13,7 +12,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from cqp_env.core.classes import CLASS_COLOURS, CLASS_NAMES, N_CLASSES
+from cqp_env.core.classes import CLASS_COLOURS, N_CLASSES
 from cqp_env.sources.synthetic import SyntheticDrive, available_profiles
 
 
@@ -42,19 +41,7 @@ def main(argv=None):
     parser.add_argument("--frames", nargs="+", type=int, default=[0])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--resolution", type=float, default=0.17, help="lidar horizontal resolution (deg)")
-    parser.add_argument("--stats", action="store_true", help="print class shares and mean colour instead")
     args = parser.parse_args(argv)
-    if args.stats:
-        print("| profile | " + " | ".join(CLASS_NAMES) + " | mean RGB |")
-        print("|---" * (N_CLASSES + 2) + "|")
-        for name in args.profiles:
-            drive = SyntheticDrive(name, seed=args.seed, horizontal_resolution_deg=args.resolution)
-            frames = [drive.frame(i) for i in args.frames]
-            labels = np.concatenate([f.labels.ravel() for f in frames])
-            share = np.bincount(labels, minlength=N_CLASSES)[:N_CLASSES] / labels.size
-            rgb = np.concatenate([f.image.reshape(-1, 3) for f in frames]).mean(axis=0)
-            print(f"| {name} | " + " | ".join(f"{x:.3f}" for x in share) + " | " + " ".join(f"{c:.0f}" for c in rgb) + " |")
-        return
     args.out.mkdir(parents=True, exist_ok=True)
     for name in args.profiles:
         drive = SyntheticDrive(name, seed=args.seed, horizontal_resolution_deg=args.resolution)

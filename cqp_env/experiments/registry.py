@@ -4,7 +4,7 @@ from __future__ import annotations
 import difflib
 
 from cqp_env.experiments import (camera_bounds, dusk_headroom, flagship, headroom, learners_switch,
-                                  real_classifiers, world_agreement)
+                                  profile_shares, real_classifiers, world_agreement)
 
 EXPERIMENTS = {
     "learners": learners_switch,
@@ -14,6 +14,7 @@ EXPERIMENTS = {
     "real-classifiers": real_classifiers,
     "world-agreement": world_agreement,
     "camera-bounds": camera_bounds,
+    "profile-shares": profile_shares,
 }
 
 # the last commit that holds the scripts removed once their pages became records (`git show GONE:benchmarks/…`)
