@@ -77,11 +77,14 @@ def unknown_options_message(command: str, parser, extra) -> str:
     return "; ".join(words) + f"; see cqp-env {command} --help"
 
 
-def add_backend_options(parser):
-    """`--backend local|ray`, `--workers N` and `--address ADDR`: where a command's runs go."""
+def add_backend_options(parser, workers: bool = True):
+    """`--backend local|ray`, `--workers N` and `--address ADDR`: where a command's runs go (`workers=False`
+    where the command's own --workers already says how many go at once, as the searches' does)."""
     parser.add_argument("--backend", choices=("local", "ray"), default="local",
-                        help="local: a process pool on this machine (default); ray: a Ray cluster (pip install '.[ray]')")
-    parser.add_argument("--workers", type=int, default=2, help="processes (local) or CPUs (ray); default 2")
+                        help="local: a process pool on this machine (default); ray: a Ray cluster (pip install "
+                             "'.[ray]', docs/ray.md)")
+    if workers:
+        parser.add_argument("--workers", type=int, default=2, help="processes (local) or CPUs (ray); default 2")
     parser.add_argument("--address", help="Ray cluster address (default: start a local Ray)")
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import shlex
 import sys
 
-from cqp_env.commands import add_import_option, add_learners_option
+from cqp_env.commands import add_backend_options, add_import_option, add_learners_option
 from cqp_env.commands.tune_loss import add_search_options, search_cache, seed_range, training_scenarios
 from cqp_env.runs.tune_learners import tune_learners
 
@@ -22,10 +22,7 @@ def configure(parser):
     parser.add_argument("--out", required=True, metavar="DIR",
                         help="folder of the searches (DIR/<loss>/<learner>.yaml and journals) and DIR/learners.yaml")
     parser.add_argument("--trials", type=int, default=12, help="finished trials per search (default 12)")
-    parser.add_argument("--backend", choices=("local", "ray"), default="local",
-                        help="local: trials on a process pool on this machine (default); ray: trials as tasks on a Ray "
-                             "cluster, --workers of them at once (docs/ray.md)")
-    parser.add_argument("--address", help="Ray cluster address (default: start a local Ray of --workers CPUs)")
+    add_backend_options(parser, workers=False)
 
 
 def run(args) -> int:

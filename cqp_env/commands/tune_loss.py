@@ -6,7 +6,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from cqp_env.commands import add_cache_option, add_kitti_option, add_repeatable_option
+from cqp_env.commands import add_backend_options, add_cache_option, add_import_option, add_kitti_option, add_repeatable_option
 from cqp_env.runs.runner import frames_cache
 from cqp_env.runs.tune_loss import LearnerSearch, tune
 from cqp_env.scenarios import RANGE_SEGMENTS, range_world_seed
@@ -30,6 +30,8 @@ def configure(parser):
     parser.add_argument("--timeout", type=float, metavar="SECONDS",
                         help="start no new trial after this many seconds (a rerun resumes the search)")
     parser.add_argument("--sampler-seed", type=int, default=0, help="seed of the TPE sampler (default 0)")
+    add_import_option(parser)
+    add_backend_options(parser, workers=False)
 
 
 def search_cache(args) -> Path:
@@ -70,7 +72,8 @@ def run(args) -> int:
     command = "cqp-env tune-loss " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if sys.argv[1:2] == ["tune-loss"] else ""
     record = tune(training_scenarios(args), args.out, args.trials, args.workers, seed_range(args.choose, "--choose"),
                   seed_range(args.score, "--score"), worlds=args.worlds, cache_dir=search_cache(args), command=command,
-                  sampler_seed=args.sampler_seed, timeout=args.timeout, search=search)
+                  sampler_seed=args.sampler_seed, timeout=args.timeout, search=search,
+                  backend=args.backend, address=args.address, imports=args.imports)
     start = "defaults" if search else "thesis"
     held = record["held_out_score"]
     print(f"best of {record['trials']['complete']} trials: {record['best_value']:.4f} (trial {record['best_trial']}; "
