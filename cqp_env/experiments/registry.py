@@ -4,7 +4,7 @@ from __future__ import annotations
 import difflib
 
 from cqp_env.experiments import (camera_bounds, dusk_headroom, flagship, headroom, learners_switch,
-                                  profile_shares, real_classifiers, world_agreement)
+                                  profile_shares, real_classifiers, world_agreement, world_vs_kitti)
 
 EXPERIMENTS = {
     "learners": learners_switch,
@@ -14,19 +14,21 @@ EXPERIMENTS = {
     "real-classifiers": real_classifiers,
     "world-agreement": world_agreement,
     "camera-bounds": camera_bounds,
+    "world-vs-kitti": world_vs_kitti,
     "profile-shares": profile_shares,
 }
 
 # the last commit that holds the scripts removed once their pages became records (`git show GONE:benchmarks/…`)
 GONE = "121ceea"  # the studies
 TIMINGS_GONE = "7253568"  # the old timing scripts
+GONE_INSTRUMENT = "bdb8ff6"  # the world-versus-KITTI instrument's scripts
 
 # name -> (page, what it records, the command that wrote it): a study of an older world or pipeline version, or a
 # dated measurement, kept as it was and never regenerated (docs/experiments.md "Records")
 RECORDS = {
     "standin-calibration": ("docs/results/standin_calibration.md",
                             "the stand-ins' steps to the world frozen before its calibration against KITTI",
-                            "benchmarks/calibrate_standins.py, its first version"),
+                            f"calibrate_standins.py's first version (now experiment world-vs-kitti; gone after {GONE_INSTRUMENT})"),
     "image-classifiers-2026-12-13": ("docs/results/image_classifiers.md",
                                      "the models shipped before the retraining, on held-out profiles",
                                      f"benchmarks/eval_image_classifiers.py --every 4 (gone after {GONE})"),
@@ -34,12 +36,12 @@ RECORDS = {
                                "cqp-env sweep, oracle and leaderboard on world version 1"),
     "world-calibration-2026-12-18": ("docs/results/2026-12-18-world-calibration.md",
                                      "the world calibrated against real KITTI, knobs K1–K3, attempts 1–3",
-                                     "benchmarks/calibrate_standins.py; camera_bounds.py and world_agreement.py, now "
-                                     "experiments camera-bounds and world-agreement"),
+                                     "calibrate_standins.py, camera_bounds.py and world_agreement.py, now experiments "
+                                     "world-vs-kitti, camera-bounds and world-agreement"),
     "world-calibration-2026-12-24": ("docs/results/2026-12-24-world-calibration.md",
                                      "the world calibrated further (K4, K5), attempts 5–9, the classifiers retrained",
-                                     "benchmarks/calibrate_standins.py; camera_bounds.py --light and world_agreement.py, "
-                                     "now experiments camera-bounds and world-agreement"),
+                                     "calibrate_standins.py, camera_bounds.py --light and world_agreement.py, now "
+                                     "experiments world-vs-kitti, camera-bounds and world-agreement"),
     "freeze-2026-12-24": ("docs/results/2026-12-24-freeze.md",
                           "what the evaluation runs ran: code, world, models, losses, tuned specs",
                           "benchmarks/freeze_record.py --out docs/results/2026-12-24-freeze.json"),
