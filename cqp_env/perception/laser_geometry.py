@@ -11,6 +11,8 @@ down to the ground plane, so no return there means nothing within the laser's ra
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -61,13 +63,23 @@ def cluster_extents(xyz: np.ndarray, height: np.ndarray, cluster: np.ndarray) ->
 
 
 def pixel_rays(calib, image_shape) -> np.ndarray:
-    """H×W×3 unit directions, in the Velodyne frame, of camera 2's ray through each pixel's centre."""
+    """H×W×3 unit directions, in the Velodyne frame, of camera 2's ray through each pixel's centre (read-only;
+    computed once per calibration and image size, as a drive's frames share them)."""
+    matrices = (calib.P2, calib.R0_rect, calib.Tr_velo_to_cam)
+    return _rays(tuple(np.asarray(a, dtype=np.float64).tobytes() for a in matrices), tuple(image_shape[:2]))
+
+
+@functools.lru_cache(maxsize=2)
+def _rays(matrices: tuple, image_shape: tuple) -> np.ndarray:
+    P2, R0_rect, Tr_velo_to_cam = (np.frombuffer(m).reshape(shape) for m, shape in zip(matrices, ((3, 4), (3, 3), (3, 4))))
     rows, cols = np.mgrid[0:image_shape[0], 0:image_shape[1]]
     pixels = np.stack([cols.ravel() + 0.5, rows.ravel() + 0.5, np.ones(rows.size)])
-    rectified = np.linalg.solve(calib.P2[:, :3], pixels)
-    rotation = calib.R0_rect @ calib.Tr_velo_to_cam[:, :3]  # velo → rectified camera
+    rectified = np.linalg.solve(P2[:, :3], pixels)
+    rotation = R0_rect @ Tr_velo_to_cam[:, :3]  # velo → rectified camera
     rays = np.linalg.solve(rotation, rectified).T
-    return (rays / np.linalg.norm(rays, axis=1, keepdims=True)).reshape(*image_shape[:2], 3)
+    rays = (rays / np.linalg.norm(rays, axis=1, keepdims=True)).reshape(*image_shape, 3)
+    rays.setflags(write=False)
+    return rays
 
 
 def sky_view(rays: np.ndarray, superpixels: np.ndarray, m: int, normal: np.ndarray, top_deg: float) -> np.ndarray:
