@@ -11,7 +11,7 @@ from cqp_env.perception.cache import cache_key, frame_path, load_prepared, prepa
 from cqp_env.perception.fcn import ForegroundFCN
 from cqp_env.perception.pipeline import PerceptionModels, PerceptionSettings, prepare_frame
 from cqp_env.perception.plda import PLDA
-from cqp_env.perception.references import agree_labels, differ_sets
+from cqp_env.perception.references import agree_labels, differ_sets, laser_classes
 from cqp_env.core.problem import LASER_STATS, FrameProblem, ProblemError
 from cqp_env.sources.frame import Calibration, Frame
 
@@ -134,6 +134,14 @@ def test_prepare_frame_builds_a_consistent_problem(models):
         assert len(groups) and np.bincount(groups).max() >= 0.9 * len(groups)  # one segment holds the class
     car_group = np.bincount(problem.group[(problem.gt == VEHICLE) & (problem.group >= 0)]).argmax()
     assert np.mean(problem.gt[problem.group == car_group] == VEHICLE) > 0.8  # and it is pure
+    # laser geometry: the wall is shown as building, the road as ground, and the sky, 11-17° above the
+    # horizontal (above the top laser ring), is shown as nothing though no return falls on it
+    shown = laser_classes(problem.laser_stats, problem.on_ground)
+    wall = (problem.gt == BUILDING) & (problem.laser_stats[:, LASER_STATS.index("nonground")] >= 3)
+    assert wall.sum() > 10 and np.mean(shown[wall] == BUILDING) > 0.9
+    assert np.mean(shown[road & problem.laser_hit] == GROUND) > 0.9
+    sky = problem.gt == SKY
+    assert (problem.laser_stats[sky, LASER_STATS.index("returns")] == 0).all() and not (shown[sky] == SKY).any()
     # references are those of the reference module on the problem's own inputs
     assert np.array_equal(problem.agree, agree_labels(problem.plda, problem.fcn, problem.laser_hit, problem.on_ground))
     assert np.array_equal(problem.differ, differ_sets(problem.fcn, problem.laser_hit, problem.on_ground))
