@@ -16,6 +16,8 @@ from cqp_env.core.classes import BUILDING, GROUND, SKY, VEGETATION
 from cqp_env.core.metrics import student_interval
 from cqp_env.experiments.study import REPO
 from cqp_env.scenarios import WORLD_RANGES
+from cqp_env.sources.kitti import LabelledImages
+# cqp_env.sources.synthetic is imported inside run(): it loads open3d, the simulated world's ray casting
 
 SUMMARY = "noise, blur and light of real KITTI training images beside simulated profiles', by the same code"
 PAGE = "docs/results/camera_bounds.md"
@@ -33,8 +35,7 @@ PARAMETERS = {
 def run(parameters: dict, workdir=None) -> dict:
     """{"parameters", "rows": [{"images": what was measured, "measures": one dict per image}]}: the real training
     images first, then each profile over its worlds and frames (in memory: nothing goes to `workdir`)."""
-    from cqp_env.sources.kitti import LabelledImages
-    from cqp_env.sources.synthetic import SyntheticDrive  # open3d: the simulated world's ray casting
+    from cqp_env.sources.synthetic import SyntheticDrive
 
     p = parameters
     worlds = [WORLD_RANGES[p["worlds"]] + offset for offset in p["world_offsets"]]

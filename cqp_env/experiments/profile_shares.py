@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from cqp_env.core.classes import CLASS_NAMES, N_CLASSES
+# cqp_env.sources.synthetic is imported inside run(): it loads open3d, the simulated world's ray casting
 
 SUMMARY = "class shares of the pixels and mean colour of the simulated world's generic profiles, seven frames each"
 PAGE = "docs/results/profile_shares.md"
@@ -20,7 +21,7 @@ PARAMETERS = {
 def run(parameters: dict, workdir=None) -> dict:
     """{"parameters", "profiles": {profile: {"shares": per class, "mean_rgb"}}} (in memory: nothing goes to
     `workdir`)."""
-    from cqp_env.sources.synthetic import SyntheticDrive  # open3d: the simulated world's ray casting
+    from cqp_env.sources.synthetic import SyntheticDrive
 
     p, profiles = parameters, {}
     for name in p["profiles"]:

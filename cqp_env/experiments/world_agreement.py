@@ -10,6 +10,7 @@ import numpy as np
 
 from cqp_env.core.metrics import student_interval
 from cqp_env.scenarios import WORLD_RANGES
+# cqp_env.sources.synthetic is imported inside run(): it loads open3d, the simulated world's ray casting
 
 SUMMARY = "the test stand-ins on calibration worlds: scan points on their own class, each frame built twice"
 PAGE = "docs/results/world_agreement.md"
@@ -25,7 +26,7 @@ PARAMETERS = {
 def run(parameters: dict, workdir=None) -> dict:
     """{"parameters", "frames": one entry per stand-in, world and frame: {"stand_in", "world", "frame", "all",
     "interior", "identical"}} (in memory: nothing goes to `workdir`)."""
-    from cqp_env.sources.synthetic import SyntheticDrive  # open3d: the simulated world's ray casting
+    from cqp_env.sources.synthetic import SyntheticDrive
 
     p = parameters
     frames = []
