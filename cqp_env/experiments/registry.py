@@ -4,7 +4,7 @@ from __future__ import annotations
 import difflib
 
 from cqp_env.experiments import (camera_bounds, dusk_headroom, flagship, headroom, learners_switch,
-                                  profile_shares, real_classifiers, world_agreement, world_vs_kitti)
+                                  profile_shares, real_classifiers, world_agreement, world_regression, world_vs_kitti)
 
 EXPERIMENTS = {
     "learners": learners_switch,
@@ -16,6 +16,7 @@ EXPERIMENTS = {
     "camera-bounds": camera_bounds,
     "world-vs-kitti": world_vs_kitti,
     "profile-shares": profile_shares,
+    "2026-12-25-world-regression": world_regression,
 }
 
 # the last commit that holds the scripts removed once their pages became records (`git show GONE:benchmarks/…`)
