@@ -20,6 +20,8 @@ WHAT = {
     "read_object_frame": "the three real KITTI object frames read (image, scan, calibration)",
     "write_raw_drive": "two simulated frames written in KITTI's raw layout",
     "read_raw_drive": "two frames of a written drive read back with RawDrive",
+    "synth_drive": "a short `cqp-env synth`: four frames simulated and written by 1 or 2 worker processes, their "
+                   "start-up included",
     "oracle_fit": "the hindsight oracle and the loss oracle at the default budget, 30 frames of m = 1600",
     "prepare_frame": "perception of one frame at full resolution (`prepare_frame`), to scikit-image's SLIC",
     "render_simulated_frame": "one frame of the simulated world rendered (1242×375 image, scan, labels)",

@@ -1,5 +1,6 @@
 """The KITTI I/O (docs/kitti_io.md, "Throughput"): the real object frames read, a simulated drive of two frames
-written in the raw layout (its frames simulated beforehand) and read back with RawDrive."""
+written in the raw layout (its frames simulated beforehand) and read back with RawDrive, and `cqp-env synth`'s
+work end to end, simulating and writing, with one and with two worker processes (docs/simulated-world.md)."""
 import pytest
 
 from cqp_env.sources import ObjectDataset, RawDrive
@@ -7,6 +8,7 @@ from cqp_env.sources import ObjectDataset, RawDrive
 from test_perception import KITTI_OBJECT
 
 FRAMES = 2
+SYNTH_FRAMES = 4  # two a worker: each worker's start-up is in the figure, as in a short `cqp-env synth`
 
 
 class Replay:
@@ -62,3 +64,17 @@ def test_read_object_frame(timed):
 def test_read_raw_drive(timed, written):
     """Every frame of the written drive read back, labels included."""
     timed.pedantic(lambda: list(RawDrive(written)), rounds=3)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_synth_drive(timed, workers, tmp_path):
+    """SYNTH_FRAMES frames of urban-traffic simulated and written at full resolution (write_synthetic_drive, what
+    `cqp-env synth` runs), into a fresh folder, worker processes started within the figure."""
+    from cqp_env.sources.synthetic.writer import write_synthetic_drive
+
+    folders = iter(range(10))
+
+    def setup():
+        return ("urban-traffic", tmp_path / str(next(folders)), SYNTH_FRAMES), {"progress": False, "workers": workers}
+
+    timed.pedantic(write_synthetic_drive, setup=setup, rounds=2)
