@@ -37,10 +37,10 @@ import numpy as np
 from tqdm import tqdm
 
 import learners
-from cqp_env.core.classes import N_CLASSES, N_THETA, UNKNOWN, UNLABELLED, initial_theta
+from cqp_env.core.classes import N_CLASSES, N_THETA, UNKNOWN, initial_theta
 from cqp_env.crf import LossWeights, loss, loss_and_grad, solve_relaxed
 from cqp_env.online.env import SegmentationStream
-from cqp_env.core.metrics import scores
+from cqp_env.core.metrics import class_weights, scores
 from cqp_env.core.storage import keyed_result, write_text_atomic
 from cqp_env.online.run_key import run_key
 from cqp_env.signal_quality import LINE_POINTS, headroom_share, rank_agreement, reference_quality, sample_thetas
@@ -89,23 +89,6 @@ class OracleFit:
     objective: float     # fit_oracle: the surrogate on the fitted frames; loss_oracle: the mean env loss
     restarts: list = field(default_factory=list)  # fit_oracle, one per start: start, theta, objective, accuracy, macro_f1
     frozen: "OracleFit | None" = None              # fit_oracle: Θ = 1, scored the same way
-
-
-def class_weights(problem, pixel_labels=None) -> np.ndarray:
-    """m×7 ground-truth weight of each superpixel per class: its labelled pixels per class when a label image
-    (H×W, 255 = none) is given, else its size on its majority class (none where gt = −1). Scoring from these
-    is cqp_env.core.metrics.frame_metrics's confusion matrix, without keeping the image-sized maps."""
-    if pixel_labels is None:
-        weights = np.zeros((problem.m, N_CLASSES))
-        known = np.flatnonzero(problem.gt >= 0)
-        weights[known, problem.gt[known]] = problem.size[known]
-        return weights
-    pixel_labels = np.asarray(pixel_labels)
-    if problem.superpixels is None or pixel_labels.shape != problem.superpixels.shape:
-        raise ValueError("pixel_labels need the problem's superpixel map, of the same shape")
-    known = pixel_labels != UNLABELLED
-    codes = problem.superpixels[known].astype(np.int64) * N_CLASSES + pixel_labels[known]
-    return np.bincount(codes, minlength=problem.m * N_CLASSES).reshape(problem.m, N_CLASSES).astype(np.float64)
 
 
 def score(problems, theta, truth=None, pairwise="constant", iterations=25, bar=None):

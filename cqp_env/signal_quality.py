@@ -3,11 +3,11 @@ of Eq. 4.6, S_differ of Eq. 4.7), how much of the oracle's headroom the loss ora
 loss ranks Θs by accuracy. It tells a weak learning policy from a loss that cannot see the accuracy
 (docs/oracle.md "Signal quality"); the oracle writes these figures beside the headroom.
 
-Areas are ground-truth weights (`oracle.class_weights`: labelled pixels per class, or superpixel sizes on the
+Areas are ground-truth weights (`core.metrics.class_weights`: labelled pixels per class, or superpixel sizes on the
 majority class), summed over the segment's frames.
 
 >>> from cqp_env.crf import random_problem
->>> from cqp_env.oracle import class_weights
+>>> from cqp_env.core.metrics import class_weights
 >>> problems = [random_problem(200, seed=s) for s in range(3)]
 >>> quality = reference_quality(problems, [class_weights(p) for p in problems])
 >>> 0 < quality["area_share"] < 1
@@ -21,7 +21,8 @@ import warnings
 
 import numpy as np
 
-from cqp_env.core.classes import CLASS_NAMES, N_CLASSES, UNLABELLED
+from cqp_env.core.classes import CLASS_NAMES, N_CLASSES
+from cqp_env.core.metrics import class_weights
 from cqp_env.online.env import reference_option
 from cqp_env.online.reference_guard import ReferenceGuard
 from cqp_env.online.scenario_frames import ScenarioFrames
@@ -104,22 +105,8 @@ def option_quality(scenario, references: str, run_seed: int = 0, cache_dir=None)
             problem = copy.copy(problem)
             problem.agree = guard.apply(problem.agree)
         problems.setdefault(frame.segment, []).append(problem)
-        truth.setdefault(frame.segment, []).append(truth_weights(problem, frame.pixel_labels))
+        truth.setdefault(frame.segment, []).append(class_weights(problem, frame.pixel_labels))
     return {segment: reference_quality(problems[segment], truth[segment]) for segment in problems}
-
-
-def truth_weights(problem, pixel_labels=None) -> np.ndarray:
-    """m×7 ground-truth area of each superpixel per class: its labelled pixels of each class where a label image
-    is given, else its size on its majority class (the weights `oracle.class_weights` gives, which imports this
-    module and so cannot be imported here)."""
-    if pixel_labels is None:
-        known = problem.gt >= 0
-        return np.where(known[:, None] & (problem.gt[:, None] == np.arange(N_CLASSES)), problem.size[:, None], 0.0)
-    known = np.asarray(pixel_labels) != UNLABELLED
-    pairs = problem.superpixels[known].astype(np.int64), np.asarray(pixel_labels)[known].astype(np.int64)
-    weights = np.zeros((problem.m, N_CLASSES))
-    np.add.at(weights, pairs, 1.0)
-    return weights
 
 
 def main(argv=None):

@@ -265,25 +265,14 @@ def test_the_guard_drops_building_references_the_laser_contradicts(prepared):
     assert losses != _trajectory(SegmentationStream(prepared))[0]
 
 
-def test_truth_weights_are_the_oracles_class_weights():
-    from cqp_env.oracle import class_weights
-    from cqp_env.signal_quality import truth_weights
-
-    problem = _frame_problem()
-    problem.gt = np.array([0, 1, -1, 3, 4, 5, 6])
-    problem.superpixels = np.tile(np.arange(problem.m, dtype=np.int32), (3, 2))
-    pixels = RNG.choice([0, 1, 2, 3, 4, 5, 6, 255], size=problem.superpixels.shape).astype(np.uint8)
-    np.testing.assert_array_equal(truth_weights(problem, pixels), class_weights(problem, pixels))
-    np.testing.assert_array_equal(truth_weights(problem), class_weights(problem))
-
-
 def test_option_quality_scores_the_references_each_option_gives(prepared):
-    from cqp_env.signal_quality import option_quality, reference_quality, truth_weights
+    from cqp_env.core.metrics import class_weights
+    from cqp_env.signal_quality import option_quality, reference_quality
 
     folder = prepared["segments"][0]["source"].removeprefix("prepared:")
     problems = [FrameProblem.load(cache.frame_path(folder, i)) for i in range(4)]
     thesis = option_quality(prepared, "thesis")["s"]
-    assert json.dumps(thesis) == json.dumps(reference_quality(problems, [truth_weights(p) for p in problems]))  # NaN too
+    assert json.dumps(thesis) == json.dumps(reference_quality(problems, [class_weights(p) for p in problems]))  # NaN too
     guarded = option_quality(prepared, "thesis+guard")["s"]
     assert thesis["classes"]["building"]["share"] > 0 and guarded["classes"]["building"]["share"] == 0
     assert guarded["area_share"] < thesis["area_share"]

@@ -174,3 +174,19 @@ def format_sd(values, digits: int = 3) -> str:
     sd = values.std(ddof=1) if len(values) > 1 else float("nan")
     return f"{values.mean():.{digits}f} (sd {sd:.{digits}f}, n = {len(values)})"
 
+
+def class_weights(problem, pixel_labels=None) -> np.ndarray:
+    """m×7 ground-truth weight of each superpixel per class: its labelled pixels per class when a label image
+    (H×W, 255 = none) is given, else its size on its majority class (none where gt = −1). Scoring from these
+    is frame_metrics's confusion matrix, without keeping the image-sized maps."""
+    if pixel_labels is None:
+        weights = np.zeros((problem.m, N_CLASSES))
+        known = np.flatnonzero(problem.gt >= 0)
+        weights[known, problem.gt[known]] = problem.size[known]
+        return weights
+    pixel_labels = np.asarray(pixel_labels)
+    if problem.superpixels is None or pixel_labels.shape != problem.superpixels.shape:
+        raise ValueError("pixel_labels need the problem's superpixel map, of the same shape")
+    known = pixel_labels != UNLABELLED
+    codes = problem.superpixels[known].astype(np.int64) * N_CLASSES + pixel_labels[known]
+    return np.bincount(codes, minlength=problem.m * N_CLASSES).reshape(problem.m, N_CLASSES).astype(np.float64)
