@@ -17,7 +17,7 @@ from .textures import noise
 
 SKY_BRIGHTNESS = 2.7  # sky radiance relative to a white sunlit surface's ambient share: cameras exposed for
                       # the street see the sky saturated, as in KITTI's images (0.91 of real sky pixels clip)
-# The light as KITTI's camera records it (benchmarks/camera_bounds.py --light, docs/results world calibration K4):
+# The light as KITTI's camera records it (`cqp-env experiment camera-bounds`, docs/results world calibration K4):
 # sunlit surfaces clip and cast shadows fall near black, so direct sun is strong against the light of a clear sky;
 # cloud cover turns the sun's light into sky light, up to the old diffuse level under a full overcast.
 SUN_GAIN = 2.5            # the profiles' sun intensity, times this
