@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cqp_env.core.classes import N_CLASSES, N_THETA
+from cqp_env.crf import fixed_point_kernel
 from cqp_env.crf.model import label_matrices, objective
 from cqp_env.crf.reduction import Reduction, reduce_problem
 from cqp_env.core.problem import Solution
@@ -90,26 +91,17 @@ def initial_mu(coef: Coefficients):
     return raised / total[:, None]
 
 
-def fixed_point_step(reduction: Reduction, coef: Coefficients, mu, out: Step | None = None) -> Step:
-    """One update of Eq. 3.18/3.19 for all reduced nodes at once.
-
-    With `out` (a Step of preallocated arrays, e.g. a slot of the loss's tape) the results are written
-    into its arrays: the same numbers, in memory that is reused instead of newly kept every iteration."""
-    coupled = reduction.couple(mu)
-    q = np.matmul(coupled, coef.pair, out=None if out is None else out.q)
-    if out is not None:
-        np.copyto(out.coupled, coupled)
-        coupled = out.coupled
-    q += coef.rho_shifted
-    v = np.multiply(mu, q, out=None if out is None else out.mu_next)
-    norm = np.matmul(v, _ONES, out=None if out is None else out.norm)
-    if norm.min() > 0:
-        mu_next = np.divide(v, norm[:, None], out=v)
-    else:  # q = 0 on a node's whole support: nothing to move towards, the node keeps its μ
-        stuck = norm <= 0
-        mu_next = np.divide(v, np.where(stuck, 1.0, norm)[:, None], out=v)
-        mu_next[stuck] = mu[stuck]
-    return Step(mu_next=mu_next, q=q, norm=norm, coupled=coupled)
+def fixed_point_step(reduction: Reduction, coef: Coefficients, mu) -> Step:
+    """One update of Eq. 3.18/3.19 for all reduced nodes at once (a node with μ·q ≤ 0 keeps its μ)."""
+    mu = np.ascontiguousarray(mu, dtype=np.float64)
+    w = len(mu)
+    step = Step(mu_next=np.empty((w, N_CLASSES)), q=np.empty((w, N_CLASSES)), norm=np.empty(w),
+                coupled=np.empty((w, len(coef.pair))))
+    coupling = reduction.coupling
+    fixed_point_kernel.kernels().step_into(coupling.indptr, coupling.indices, coupling.data, coef.pair,
+                                           coef.rho_shifted, mu, step.mu_next, step.q, step.norm, step.coupled,
+                                           np.empty((w, N_CLASSES)))
+    return step
 
 
 def relaxed_value(coef: Coefficients, mu, step: Step) -> float:

@@ -27,7 +27,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from cqp_env.core.classes import N_CLASSES, N_THETA
-from cqp_env.crf.cqp import Step, check_theta, coefficients, fixed_point_step, initial_mu
+from cqp_env.crf import fixed_point_kernel
+from cqp_env.crf.cqp import check_theta, coefficients, initial_mu
 from cqp_env.crf.reduction import Reduction, reduce_problem
 from cqp_env.core.problem import FrameProblem
 
@@ -169,8 +170,9 @@ def _targets(reduction: Reduction, problem) -> _Targets:
     return cached
 
 
-def _tape(iterations: int, w: int, width: int) -> list:
-    """`iterations` Step slots (μ_next, q, μ·q, couple(μ) of width columns) for w nodes, in this thread's buffers.
+def _tape(iterations: int, w: int, width: int) -> dict:
+    """The unrolled solver's iterates for w nodes in this thread's buffers: per iteration μ_next, q, μ·q and
+    couple(μ) (width columns), each as an (iterations, w, …) array.
 
     A fresh tape per call would be ~4 MB of new memory each time at m = 1600, and the page faults of
     first touching it cost about as much as the adjoint's arithmetic; the buffers only grow, so they are
@@ -186,8 +188,7 @@ def _tape(iterations: int, w: int, width: int) -> list:
             buffers[name] = np.empty(size)
     if keep:
         _WORKSPACE.buffers = buffers
-    views = {name: buffers[name][:sizes[name]].reshape(shape) for name, shape in shapes.items()}
-    return list(map(Step, views["mu_next"], views["q"], views["norm"], views["coupled"]))
+    return {name: buffers[name][:sizes[name]].reshape(shape) for name, shape in shapes.items()}
 
 
 def _forward(problem, theta, weights, pairwise, iterations, constrained, keep):
@@ -199,14 +200,13 @@ def _forward(problem, theta, weights, pairwise, iterations, constrained, keep):
     agree_w = targets.agree_count * lam                       # T: λ per reference, by label
     per_node = agree_w @ _ONES                                # Λ_r = Σ_k λ_{z_k}
     quadratic = per_node[:, None] + targets.differ_count * alpha
-    mu = initial_mu(coef)
-    slots = _tape(iterations, reduction.w, len(coef.pair)) if keep else [None] * iterations
-    steps = []
-    for slot in slots:
-        step = fixed_point_step(reduction, coef, mu, out=slot)
-        if keep:
-            steps.append((mu, step))
-        mu = step.mu_next
+    mu0 = initial_mu(coef)
+    tape = _tape(iterations, reduction.w, len(coef.pair))
+    coupling = reduction.coupling
+    fixed_point_kernel.kernels().unroll(coupling.indptr, coupling.indices, coupling.data, coef.pair,
+                                        coef.rho_shifted, mu0, tape["mu_next"], tape["q"], tape["norm"],
+                                        tape["coupled"])
+    mu = tape["mu_next"][-1]
     value = ((quadratic * mu - 2.0 * agree_w) * mu).sum() + per_node.sum()
     laser = targets.pairs.shape[0] > 0  # no pairs across reduced nodes under the laser constraints: l_laser = 0
     if laser:
@@ -217,40 +217,21 @@ def _forward(problem, theta, weights, pairwise, iterations, constrained, keep):
     grad_mu = 2.0 * (quadratic * mu - agree_w)
     if laser:
         grad_mu += 2.0 * weights.lam_laser * (targets.pairs.T @ diff)
-    return float(value), (reduction, coef, steps, grad_mu)
+    return float(value), (reduction, coef, mu0, tape, grad_mu)
 
 
 def _backward(tape):
     """Reverse pass of the unrolled fixed-point iteration: dL/dΘ from dL/dμ_K."""
-    reduction, coef, steps, grad = tape
+    reduction, coef, mu0, iterates, grad = tape
     grad_rho = np.zeros_like(coef.rho)
     grad_pair = np.zeros_like(coef.pair)
-    grad = grad.copy()  # dL/dμ_k, updated in place from k = K down to 0
-    grad_v, grad_q = np.empty_like(grad), np.empty_like(grad)  # reused by every iteration, written in place
-    for mu, step in reversed(steps):
-        any_stuck = not step.norm.min() > 0
-        if any_stuck:
-            stuck = step.norm <= 0
-            norm = np.where(stuck, 1.0, step.norm)
-        else:
-            norm = step.norm
-        inner = np.multiply(grad, step.mu_next, out=grad_v) @ _ONES
-        np.subtract(grad, inner[:, None], out=grad_v)
-        grad_v /= norm[:, None]
-        if any_stuck:  # a stuck node keeps its μ (cqp.fixed_point_step): the identity map
-            grad_v[stuck] = 0.0
-            passed = grad[stuck]
-        np.multiply(grad_v, mu, out=grad_q)
-        grad_pair += step.coupled.T @ grad_q
-        grad_rho += grad_q
-        back = reduction.couple(grad_q) @ coef.pair
-        grad = np.multiply(grad_v, step.q, out=grad)
-        grad += back
-        if any_stuck:
-            grad[stuck] += passed
+    grad = grad.copy()  # dL/dμ_K on entry, dL/dμ⁰ once the adjoint has run
+    coupling = reduction.coupling
+    fixed_point_kernel.kernels().adjoint(coupling.indptr, coupling.indices, coupling.data, coef.pair, mu0,
+                                         iterates["mu_next"], iterates["q"], iterates["norm"], iterates["coupled"],
+                                         grad, grad_rho, grad_pair)
     grad_shift = grad_rho @ _ONES  # q = ρ + c·1 + …
-    # μ⁰ = (ρ + c⁰) / Σ(ρ + c⁰), the tape's first μ (uniform where Σ = 0, a constant: no gradient there)
-    mu0 = steps[0][0]
+    # μ⁰ = (ρ + c⁰) / Σ(ρ + c⁰) (uniform where Σ = 0, a constant: no gradient there)
     total = (coef.rho + coef.init_shift[:, None]) @ _ONES
     flat = total <= 0
     grad_raised = (grad - ((grad * mu0) @ _ONES)[:, None]) / np.where(flat, 1.0, total)[:, None]
