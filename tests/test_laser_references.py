@@ -69,8 +69,8 @@ def test_heights_and_tops_follow_a_known_tilted_plane():
     superpixels = np.array([[0, 1]])
     sp = np.r_[np.zeros(25, int), np.ones(15, int)]
     stats = superpixel_laser_stats(superpixels, 2, np.zeros(40, int), sp, xyz, np.zeros(40, bool),
-                                   np.full(40, -1), plane.signed_distance(xyz), np.array([25, 15]),
-                                   np.zeros(2), neighbours=5, radius=20.0)
+                                   np.full(40, -1), plane.signed_distance(xyz), local_shape(xyz, 5, 20.0),
+                                   np.array([25, 15]), np.zeros(2))
     np.testing.assert_allclose(stats[:, COLUMN["height"]], [lift[:25].mean(), lift[25:].mean()])
     np.testing.assert_allclose(stats[:, COLUMN["top"]], [lift[:25].max(), lift[25:].max()])
     np.testing.assert_array_equal(stats[:, COLUMN["nonground"]], [25, 15])

@@ -91,12 +91,13 @@ def sky_view(rays: np.ndarray, superpixels: np.ndarray, m: int, normal: np.ndarr
 
 
 def superpixel_laser_stats(superpixels: np.ndarray, m: int, row: np.ndarray, col: np.ndarray, xyz: np.ndarray,
-                           ground: np.ndarray, cluster: np.ndarray, height: np.ndarray, returns: np.ndarray,
-                           view: np.ndarray, neighbours: int, radius: float) -> np.ndarray:
+                           ground: np.ndarray, cluster: np.ndarray, height: np.ndarray, shape: np.ndarray,
+                           returns: np.ndarray, view: np.ndarray) -> np.ndarray:
     """m×len(LASER_STATS) of a frame: `returns` (all returns on the superpixel, at any range) and `view` (its sky
     view) as given; over its projected non-ground points (pixel row/col, xyz, ground flag, cluster id or −1,
-    height above the plane) their number, mean and top height, mean local shape, and the extent of the cluster
-    holding most of them. NaN where a superpixel has no such point (or cluster)."""
+    height above the plane, `local_shape` of the non-ground ones, in their order) their number, mean and top
+    height, mean local shape, and the extent of the cluster holding most of them. NaN where a superpixel has no
+    such point (or cluster)."""
     stats = np.full((m, len(LASER_STATS)), np.nan)
     stats[:, COLUMN["returns"]] = returns
     stats[:, COLUMN["sky_view"]] = view
@@ -110,7 +111,6 @@ def superpixel_laser_stats(superpixels: np.ndarray, m: int, row: np.ndarray, col
     top = np.full(m, -np.inf)
     np.maximum.at(top, sp, height)
     stats[hit, COLUMN["top"]] = top[hit]
-    shape = local_shape(np.asarray(xyz)[above], neighbours, radius)
     defined = np.isfinite(shape[:, 0])
     shaped = np.bincount(sp[defined], minlength=m)
     for k, name in enumerate(("linearity", "planarity", "scatter", "verticality")):

@@ -24,7 +24,7 @@ from cqp_env.perception.features import colour_features, superpixel_features, te
 from cqp_env.perception.graph import build_graph, graph_layout
 from cqp_env.perception.ground_truth import superpixel_ground_truth
 from cqp_env.perception.ground import GroundPlane, GroundPlaneError, fit_ground_plane, nominal_ground_plane
-from cqp_env.perception.laser_geometry import pixel_rays, sky_view, superpixel_laser_stats
+from cqp_env.perception.laser_geometry import local_shape, pixel_rays, sky_view, superpixel_laser_stats
 from cqp_env.perception.projection import ImageProjection, project_to_image
 from cqp_env.perception.references import agree_labels, differ_sets
 from cqp_env.perception.superpixels import slic_superpixels, superpixel_centroids, superpixel_sizes
@@ -271,6 +271,7 @@ class LaserScan:
     points: np.ndarray  # the scan within max_range (N×4)
     projection: ImageProjection  # which of `points` land on the image, and where
     cluster: np.ndarray  # cluster id per projected point, −1 for ground, noise or small clusters
+    shape: np.ndarray  # local_shape of the projected non-ground points, in their order (laser_geometry)
 
 
 @dataclass(frozen=True)
@@ -292,7 +293,8 @@ def no_laser(m: int) -> LaserAssociation:
 
 
 def laser_scan(frame, image_shape, settings: PerceptionSettings) -> LaserScan:
-    """Ground plane of the whole scan, and Euclidean clusters of the non-ground points seen by the camera.
+    """Ground plane of the whole scan, and Euclidean clusters and local shape of the non-ground points seen by the
+    camera.
 
     RANSAC's products run in one BLAS thread (cqp_env.perception.threads; the same bits as two here).
     pLDA's product is left at the default: two threads change its last bits.
@@ -311,7 +313,9 @@ def laser_scan(frame, image_shape, settings: PerceptionSettings) -> LaserScan:
     cluster = np.full(len(projection), -1, dtype=np.int64)
     cluster[~ground] = euclidean_clusters(points[projection.index[~ground]], settings.cluster_radius,
                                           settings.cluster_min_points)
-    return LaserScan(plane, points, projection, cluster)
+    # the points' local shape (laser_stats) needs no superpixels: it is found here, beside SLIC
+    shape = local_shape(points[projection.index[~ground], :3], settings.shape_neighbours, settings.shape_radius)
+    return LaserScan(plane, points, projection, cluster, shape)
 
 
 def laser_geometry(frame, superpixels: np.ndarray, m: int, settings: PerceptionSettings,
@@ -324,8 +328,7 @@ def laser_geometry(frame, superpixels: np.ndarray, m: int, settings: PerceptionS
     projected = laser.points[laser.projection.index]
     return superpixel_laser_stats(superpixels, m, laser.projection.row, laser.projection.col, projected,
                                   laser.plane.inliers[laser.projection.index], laser.cluster,
-                                  laser.plane.signed_distance(projected), returns, view,
-                                  settings.shape_neighbours, settings.shape_radius)
+                                  laser.plane.signed_distance(projected), laser.shape, returns, view)
 
 
 def laser_constraints(frame, superpixels: np.ndarray, m: int, settings: PerceptionSettings,
@@ -335,4 +338,4 @@ def laser_constraints(frame, superpixels: np.ndarray, m: int, settings: Percepti
     ground = scan.plane.inliers[scan.projection.index]
     association = associate_superpixels(superpixels, m, scan.projection.row, scan.projection.col, ground,
                                         scan.cluster, settings.segment_min_points, settings.segment_min_share)
-    return LaserConstraints(scan.plane, scan.points, scan.projection, scan.cluster, association)
+    return LaserConstraints(scan.plane, scan.points, scan.projection, scan.cluster, scan.shape, association)
