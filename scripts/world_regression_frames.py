@@ -2,7 +2,7 @@
 or world version 1's from a git worktree): per superpixel the ground truth, its area, the pLDA argmax, S_agree and
 S_differ (Eq. 4.6, 4.7), with the code's own classifiers and with other pLDA and FCN files on the same frames.
 
-Run by `cqp-env experiment 2026-12-25-world-regression` (cqp_env/experiments/world_regression.py), one process per
+Run by `cqp-env experiment world-regression` (cqp_env/experiments/world_regression.py), one process per
 world, which also names a calibration change to undo (only under today's code):
 
     PYTHONPATH=WORKTREE python scripts/world_regression_frames.py --out v1.npz --seeds 0 1 2 --frames 10 \

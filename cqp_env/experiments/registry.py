@@ -16,7 +16,7 @@ EXPERIMENTS = {
     "camera-bounds": camera_bounds,
     "world-vs-kitti": world_vs_kitti,
     "profile-shares": profile_shares,
-    "2026-12-25-world-regression": world_regression,
+    "world-regression": world_regression,
 }
 
 # the last commit that holds the scripts removed once their pages became records (`git show GONE:benchmarks/…`)
