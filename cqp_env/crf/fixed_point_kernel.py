@@ -18,7 +18,7 @@ import numpy as np
 from cqp_env.core.classes import N_CLASSES as N  # a compile-time constant: the label loops unroll
 
 # numba is imported inside `kernels`: it takes a second to load, and `cqp-env --help` imports the crf
-KERNELS = ("couple_into", "per_node", "step_into", "unroll", "adjoint")
+KERNELS = ("couple_into", "step_into", "unroll", "adjoint")
 _COMPILED: list = []  # the namespace of compiled kernels, once built
 _LOCK = threading.Lock()
 
@@ -55,15 +55,6 @@ def couple_into(indptr, indices, data, x, out):
         out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4], out[i, 5], out[i, 6] = s0, s1, s2, s3, s4, s5, s6
 
 
-def per_node(values, fill, stuck_value, out):
-    """out (w × 7) with every label of node r set to values[r], or to stuck_value where fill[r] ≤ 0: the
-    divisor or subtrahend of a row, laid out for the flat (vectorised) loops that use it."""
-    for r in range(len(values)):
-        value = stuck_value if fill[r] <= 0 else values[r]
-        for p in range(N):
-            out[r, p] = value
-
-
 def step_into(indptr, indices, data, pair, rho_shifted, mu, mu_next, q, norm, coupled, scratch):
     """One update of all reduced nodes (cqp.fixed_point_step), written into mu_next, q, norm and coupled:
     q = couple(μ) @ pair + (ρ + c), μ' = μ ⊙ q / (μ·q), a node with μ·q ≤ 0 keeping its μ (scratch: w × 7)."""
@@ -76,7 +67,10 @@ def step_into(indptr, indices, data, pair, rho_shifted, mu, mu_next, q, norm, co
         flat_q[i] += flat_rho[i]
         flat_next[i] = flat_mu[i] * flat_q[i]
     np.dot(mu_next, np.ones(N), norm)
-    per_node(norm, norm, 1.0, scratch)
+    for r in range(len(mu)):  # each node's divisor laid out for the flat (vectorised) division
+        divisor_r = 1.0 if norm[r] <= 0 else norm[r]
+        for p in range(N):
+            scratch[r, p] = divisor_r
     flat_divisor = scratch.reshape(size)
     for i in range(size):
         flat_next[i] /= flat_divisor[i]
@@ -114,10 +108,13 @@ def adjoint(indptr, indices, data, pair, mu0, mu_tape, q_tape, norm_tape, couple
         for i in range(size):
             flat_scratch[i] = flat_grad[i] * flat_next[i]
         np.dot(scratch, ones, inner)
-        per_node(inner, norm, 0.0, scratch)  # the subtrahend (its value on a stuck node is not used)
-        per_node(norm, norm, 1.0, divisor)
+        for r in range(w):
+            divisor_r = 1.0 if norm[r] <= 0 else norm[r]
+            for p in range(N):
+                grad_v[r, p] = grad[r, p] - inner[r]
+                divisor[r, p] = divisor_r
         for i in range(size):
-            flat_v[i] = (flat_grad[i] - flat_scratch[i]) / flat_divisor[i]
+            flat_v[i] /= flat_divisor[i]
         for r in range(w):
             if norm[r] <= 0:  # a stuck node's μ' = μ: the identity map
                 grad_v[r] = 0.0
@@ -131,8 +128,7 @@ def adjoint(indptr, indices, data, pair, mu0, mu_tape, q_tape, norm_tape, couple
         for i in range(size):
             flat_scratch[i] = flat_v[i] * flat_q[i] + flat_back[i]
         for r in range(w):
-            if norm[r] <= 0:
+            if norm[r] <= 0:  # the identity map passes the node's gradient on
                 for p in range(N):
-                    grad[r, p] += scratch[r, p]
-            else:
-                grad[r] = scratch[r]
+                    scratch[r, p] += grad[r, p]
+        flat_grad[:] = flat_scratch
