@@ -14,6 +14,7 @@ import threading
 from types import SimpleNamespace
 
 import numpy as np
+from llvmlite import ir
 
 from cqp_env.core.classes import N_CLASSES as N  # a compile-time constant: the label loops unroll
 
@@ -32,27 +33,59 @@ def kernels() -> SimpleNamespace:
                 import numba
 
                 scope = globals()
+                scope["row_into"] = numba.extending.intrinsic(_row_into)
                 for name in KERNELS:
                     scope[name] = numba.njit(cache=True, nogil=True, error_model="numpy")(scope[name])
                 _COMPILED.append(SimpleNamespace(**{name: scope[name] for name in KERNELS}))
     return _COMPILED[0]
 
 
+def _row_into(typingctx, start, stop, indices, data, x, out, i):
+    """numba intrinsic row_into(start, stop, indices, data, x, out, i): out[i] = Σ_jj data[jj]·x[indices[jj]] over
+    the stored entries start..stop of a CSR row, x and out C-contiguous with 7 columns. The 7 sums run side by
+    side in one 8-lane vector (masked loads and store, the 8th lane unused), each as scipy does it: from 0, an
+    entry at a time, a product then a sum (no fused multiply-add)."""
+    from numba.core import cgutils, types
+
+    if x.layout != "C" or out.layout != "C":
+        return None  # rows are addressed as 7 consecutive numbers
+
+    def codegen(context, builder, signature, args):
+        start, stop, indices, data, x, out, i = args
+        i64, i32, f64 = ir.IntType(64), ir.IntType(32), ir.DoubleType()
+        vec = ir.VectorType(f64, 8)
+        mask = ir.Constant(ir.VectorType(ir.IntType(1), 8), [1] * N + [0] * (8 - N))
+        zero, align, width = ir.Constant(vec, [0.0] * 8), ir.Constant(i32, 8), ir.Constant(i64, N)
+        load = cgutils.get_or_insert_function(builder.module, ir.FunctionType(
+            vec, [vec.as_pointer(), i32, mask.type, vec]), "llvm.masked.load.v8f64.p0v8f64")
+        store = cgutils.get_or_insert_function(builder.module, ir.FunctionType(
+            ir.VoidType(), [vec, vec.as_pointer(), i32, mask.type]), "llvm.masked.store.v8f64.p0v8f64")
+        pointers = [context.make_array(t)(context, builder, v).data
+                    for t, v in zip(signature.args[2:6], (indices, data, x, out))]
+        index_data, entry_data, x_data, out_data = pointers
+        total = cgutils.alloca_once_value(builder, zero)
+        start, stop, i = (builder.sext(v, i64) if v.type.width < 64 else v for v in (start, stop, i))
+        with cgutils.for_range_slice(builder, start, stop, ir.Constant(i64, 1), inc=True) as (jj, _):
+            j = builder.load(builder.gep(index_data, [jj]))
+            j = builder.sext(j, i64) if j.type.width < 64 else j
+            row = builder.bitcast(builder.gep(x_data, [builder.mul(j, width)]), vec.as_pointer())
+            a = builder.insert_element(ir.Constant(vec, ir.Undefined), builder.load(builder.gep(entry_data, [jj])),
+                                       ir.Constant(i32, 0))
+            a = builder.shuffle_vector(a, ir.Constant(vec, ir.Undefined), ir.Constant(ir.VectorType(i32, 8), [0] * 8))
+            term = builder.fmul(a, builder.call(load, [row, align, mask, zero]))
+            builder.store(builder.fadd(builder.load(total), term), total)
+        target = builder.bitcast(builder.gep(out_data, [builder.mul(i, width)]), vec.as_pointer())
+        builder.call(store, [builder.load(total), target, align, mask])
+        return context.get_dummy_value()
+
+    return types.void(start, stop, indices, data, x, out, i), codegen
+
+
 def couple_into(indptr, indices, data, x, out):
     """out = coupling @ x for a CSR coupling (n_rows × w) and x (w × 7), out (n_rows × 7), as scipy computes it:
-    each row's 7 sums from 0, the row's stored entries added in order (held in registers, hence 7 names)."""
+    each row's 7 sums from 0, the row's stored entries added in order."""
     for i in range(len(indptr) - 1):
-        s0 = s1 = s2 = s3 = s4 = s5 = s6 = 0.0
-        for jj in range(indptr[i], indptr[i + 1]):
-            a, j = data[jj], indices[jj]
-            s0 += a * x[j, 0]
-            s1 += a * x[j, 1]
-            s2 += a * x[j, 2]
-            s3 += a * x[j, 3]
-            s4 += a * x[j, 4]
-            s5 += a * x[j, 5]
-            s6 += a * x[j, 6]
-        out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4], out[i, 5], out[i, 6] = s0, s1, s2, s3, s4, s5, s6
+        row_into(indptr[i], indptr[i + 1], indices, data, x, out, i)  # an intrinsic: `kernels` defines it
 
 
 def step_into(indptr, indices, data, pair, rho_shifted, mu, mu_next, q, norm, coupled, scratch):
