@@ -6,6 +6,7 @@ from __future__ import annotations
 import hashlib
 import importlib
 import inspect
+import marshal
 import sys
 from pathlib import Path
 from types import ModuleType
@@ -56,12 +57,24 @@ def import_policies(items) -> list:
 def source_digest(learner) -> str | None:
     """16 hex digits of the source files that define a learner's class and the classes of the learners it wraps
     (`partial`'s inner one), for those from outside this package (a user's policy), else None: the shipped
-    learners are versioned with the package."""
-    files = sorted({path for cls in _learner_classes(learner) if (path := inspect.getsourcefile(cls))
-                    and not Path(path).resolve().is_relative_to(SHIPPED)})
-    if not files:
+    learners are versioned with the package. A class with no source file (defined in a notebook or by exec) is
+    digested by its methods' compiled code instead, so that it too is redone when edited."""
+    parts = dict(part for cls in _learner_classes(learner) if (part := _class_source(cls)) is not None)
+    if not parts:
         return None
-    return hashlib.sha256(b"".join(Path(path).read_bytes() for path in files)).hexdigest()[:16]
+    return hashlib.sha256(b"".join(parts[key] for key in sorted(parts))).hexdigest()[:16]
+
+
+def _class_source(cls) -> tuple[str, bytes] | None:
+    """Where a class is defined and the bytes that version it: None for a shipped one, else its source file's
+    path and bytes, else its qualified name and its methods' compiled code."""
+    try:
+        path = inspect.getsourcefile(cls)
+    except (OSError, TypeError):  # no file: a module that is not imported (exec) or an interactive __main__
+        path = None
+    if path and Path(path).is_file():
+        return None if Path(path).resolve().is_relative_to(SHIPPED) else (path, Path(path).read_bytes())
+    return f"{cls.__module__}.{cls.__qualname__}", b"".join(marshal.dumps(value.__code__) for value in vars(cls).values() if inspect.isfunction(value))
 
 
 def _learner_classes(learner) -> list:

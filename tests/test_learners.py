@@ -418,3 +418,19 @@ def test_every_learner_and_detector_documents_its_parameters_and_an_example():
         named = [p for p in inspect.signature(cls.__init__).parameters if p not in ("self", "extra", "inner_hyper", "hyper")]
         listed = {name for line in re.findall(r"^    (\w[\w, ]*) : ", doc, re.M) for name in line.split(", ")}
         assert set(named) <= listed, (cls.__name__, set(named) - listed)
+
+
+def test_a_policy_defined_without_a_source_file_is_digested_by_its_code():
+    """A class made by exec (as in a notebook) has no file to read: its methods' code versions its runs."""
+    def define(step_size):
+        code = (f"import learners\nclass Halving(learners.Learner):\n    name = 'halving-{step_size}'\n"
+                f"    def step(self, obs):\n        return -{step_size} * obs['grad']\n")
+        namespace = {"__name__": "not_imported_policy"}
+        exec(compile(code, "<cell>", "exec"), namespace)  # noqa: S102
+        return namespace["Halving"]()
+
+    first = learners.source_digest(define(0.5))
+    assert first is not None and len(first) == 16
+    assert learners.source_digest(define(0.5)) == first
+    assert learners.source_digest(define(0.25)) != first
+    assert learners.source_digest(learners.make("adagrad")) is None
