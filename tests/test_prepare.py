@@ -305,3 +305,20 @@ def test_prepare_is_bit_reproducible_on_a_simulated_drive(tmp_path):
         for name in ("unary", "edges", "dissim", "group", "laser_hit", "on_ground", "fcn", "agree", "differ", "gt",
                      "superpixels"):
             assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
+def test_a_frame_is_prepared_to_the_same_bits_whatever_blas_threads_the_process_has():
+    """pLDA's product at full resolution runs in one BLAS thread inside prepare_frame: a process with two (the local
+    pool's default on two cores) and one with one (a Ray task) prepare the same frame to the same bits."""
+    from threadpoolctl import threadpool_limits
+
+    from cqp_env.sources.spec import open_source
+
+    frame = open_source("synthetic:drive-0093?frames=1&seed=3000").frame(0)
+    models = PerceptionModels.load()
+    prepared = []
+    for threads in (2, 1):
+        with threadpool_limits(limits=threads, user_api="blas"):
+            prepared.append(prepare_frame(frame, PerceptionSettings(), models))
+    for name in ("plda", "unary", "agree", "laser_stats"):
+        np.testing.assert_array_equal(getattr(prepared[0], name), getattr(prepared[1], name), err_msg=name)

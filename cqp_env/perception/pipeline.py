@@ -35,8 +35,10 @@ from cqp_env.core.problem import FrameProblem
 # to load and `cqp-env --help` must not pay for it
 
 # bump when a change alters the problems built from the same settings (2: OpenCV SLIC, numpy RANSAC; 3: the
-# per-superpixel laser geometry `laser_stats`, every other field as in 2)
-PIPELINE_VERSION = 3
+# per-superpixel laser geometry `laser_stats`, every other field as in 2; 4: pLDA's product in one BLAS thread, so
+# that its last bits no longer depend on the cores of the machine that prepares: pLDA and the unaries change by
+# ~1e-12, no label)
+PIPELINE_VERSION = 4
 
 
 @dataclass(frozen=True)
@@ -201,9 +203,10 @@ def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels)
     (texture, texture_seconds), texture_wait = _joined(texture_job)
     features = superpixel_features(image, superpixels, m, centroids, size, texture=texture, colour=colour)
     lap("features", beside=texture_seconds, waited=texture_wait)
-    # joined before pLDA's product: RANSAC's one-thread BLAS limit (laser_scan) holds for the whole process
+    # joined before pLDA's product: the laser side's BLAS limit is process-wide and restores the default on its exit
     (scan, laser_seconds), laser_wait = _joined(laser_job) if laser_job else ((None, 0.0), 0.0)
-    plda = models.plda.predict_proba(features)
+    with blas_threads(1):  # BLAS's thread count changes the product's last bits: one, whatever the machine's cores
+        plda = models.plda.predict_proba(features)
     fcn_seconds = fcn_wait = 0.0
     if fcn_job is None:
         fcn = np.full(m, -1, dtype=np.int64)
@@ -296,8 +299,7 @@ def laser_scan(frame, image_shape, settings: PerceptionSettings) -> LaserScan:
     """Ground plane of the whole scan, and Euclidean clusters and local shape of the non-ground points seen by the
     camera.
 
-    RANSAC's products run in one BLAS thread (cqp_env.perception.threads; the same bits as two here).
-    pLDA's product is left at the default: two threads change its last bits.
+    RANSAC's products run in one BLAS thread (cqp_env.perception.threads; the same bits as two here), as pLDA's do.
     """
     points = frame.points[np.linalg.norm(frame.points[:, :3], axis=1) <= settings.max_range]
     try:
