@@ -246,7 +246,8 @@ def plot_contest(result: Standing, path) -> None:
     scale = 100.0
     names = list(result.decisions)
     fig, ax = plt.subplots(figsize=(max(5.0, 1.3 * len(names) + 2), 4))
-    ax.axhspan(-scale * c.delta, scale * c.delta, color="#cccccc", alpha=0.5, label=f"±δ = {scale * c.delta:g} points")
+    margin = scale * c.delta
+    ax.axhspan(-margin, margin, color="#cccccc", alpha=0.5, label=f"±δ = {margin:g} point{'' if margin == 1 else 's'}")
     ax.axhline(0, color="#555555", linewidth=0.8)
     rng = np.random.default_rng(0)  # jitter only, so points of equal value stay apart
     for k, name in enumerate(names):
