@@ -14,7 +14,6 @@ from cqp_env.online.scenario_frames import StandInWarning
 @contextlib.contextmanager
 def one_thread():
     """Run the block on one thread, stand-in warnings silenced (the driver has told the user)."""
-    import scipy.linalg.cython_blas  # noqa: F401  loaded now so that the limit below reaches it (numba's np.dot calls it)
     import torch
 
     torch.set_num_threads(1)
