@@ -164,8 +164,8 @@ class Standing:
             f", sequential boundary (α split over n ≤ {self.max_worlds})" if self.sequential else "")
         lines = [f"{c.scenario.name}, {c.metric}: each learner − {c.baseline} (`{c.specs[c.baseline][0]}`), paired "
                  f"by world over the {c.worlds} worlds of run seeds 0–{self.n_worlds - 1}; Δ in {unit} as "
-                 f"mean ± 95 % CI (t), paired; verdicts at α = {c.alpha} ({how}), equivalence within ±δ = "
-                 f"{scale * c.delta:g} {unit}; worlds needed: n whose 95 % half-width is δ at the observed SD.", "",
+                 f"mean ± 95 % CI (t), paired; verdicts at α = {c.alpha} ({how}), equivalence within "
+                 f"{margin_label(scale * c.delta)}; worlds needed: n whose 95 % half-width is δ at the observed SD.", "",
                  "| learner | spec | n | Δ mean ± 95 % CI (t), paired | Wilcoxon p | verdict | worlds needed |",
                  "|---|---|---|---|---|---|---|"]
         for name, d in self.decisions.items():
@@ -247,7 +247,7 @@ def plot_contest(result: Standing, path) -> None:
     names = list(result.decisions)
     fig, ax = plt.subplots(figsize=(max(5.0, 1.3 * len(names) + 2), 4))
     margin = scale * c.delta
-    ax.axhspan(-margin, margin, color="#cccccc", alpha=0.5, label=f"±δ = {margin:g} point{'' if margin == 1 else 's'}")
+    ax.axhspan(-margin, margin, color="#cccccc", alpha=0.5, label=margin_label(margin))
     ax.axhline(0, color="#555555", linewidth=0.8)
     rng = np.random.default_rng(0)  # jitter only, so points of equal value stay apart
     for k, name in enumerate(names):
@@ -270,3 +270,8 @@ def plot_contest(result: Standing, path) -> None:
     with atomic_open(path) as handle:
         fig.savefig(handle, format="png", dpi=110, bbox_inches="tight")
     plt.close(fig)
+
+
+def margin_label(margin: float) -> str:
+    """The equivalence margin in points as the table and the plot print it: '±δ = 1 point', '±δ = 0.5 points'."""
+    return f"±δ = {margin:g} point{'' if margin == 1 else 's'}"
