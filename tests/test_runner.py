@@ -238,21 +238,3 @@ worlds: training
                            profile.resolve(), model_sets_file.resolve()}
     assert set(counts.values()) == {1}, counts
     assert len(parses) == len(counts)
-
-
-def test_a_sweep_prepares_every_world_before_its_pool_starts(tmp_path, monkeypatch):
-    """Each distinct world of the tasks is prepared once in the driver (pool workers may not start the preparation's
-    pool), also when every run seed's scenario has its worlds fixed under one name."""
-    from dataclasses import replace
-
-    from cqp_env.runs import runner
-    from cqp_env.scenarios import fixed_worlds, load_scenario
-
-    scenario = load_scenario({"name": "two-worlds", "worlds": "evaluation", "segments": [
-        {"name": "a", "source": "synthetic:urban-traffic", "frames": 2, "seed": 1}]})
-    prepared = []
-    monkeypatch.setattr(runner.ScenarioFrames, "prepare", lambda frames: prepared.append(frames.world_seeds))
-    tasks = [runner.RunTask(fixed_worlds(scenario, seed), learner, seed, str(tmp_path))
-             for seed in (0, 1) for learner in ("frozen", "adagrad")]
-    runner.prepare_tasks(tasks + [replace(tasks[0])])
-    assert prepared == [(3000,), (3010,)]

@@ -66,7 +66,7 @@ def test_an_oracle_file_is_one_ray_job_per_segment_each_sent_the_frames_it_reads
     path.write_text(yaml.safe_dump({"name": "three", "segments": [*segments, {**segments[1], "name": "s3"}],
                                     "env": {"B": 1}}))
     scenario = load_scenario(path)
-    jobs = oracle_fits.ray_jobs([oracle_fits.OracleFile(tmp_path / "oracle.json", scenario, 0, tmp_path / "cache")])
+    jobs = oracle_fits.oracle_jobs([oracle_fits.OracleFile(tmp_path / "oracle.json", scenario, 0, tmp_path / "cache")])
     world = world_frame_sets(scenario, 0)
     assert len(world) == 3  # the fourth segment reads the second's source in the same world
     assert [job.label.rsplit(" ", 1)[1] for job in jobs] == ["s0", "s1", "s2", "s3"]

@@ -80,11 +80,16 @@ def cached_files(frame_set: FrameSet, cache) -> list | None:
     return paths if all(cached_problem(path, i, settings) is not None for i, path in enumerate(paths)) else None
 
 
-def prepare_here(frame_set: FrameSet, cache) -> dict:
-    """Prepare a frame set into the frames cache `cache` (one process) and return its files, {name: bytes}."""
+def prepare_into(frame_set: FrameSet, cache) -> list:
+    """Prepare a frame set into the frames cache `cache`, in this process; returns its frame files."""
     _, frames, _ = layout(frame_set)
     spec = source_frames_spec(frame_set.spec, frame_set.frames, frame_set.seed)
-    paths = prepare_source(spec, Path(cache) / PREPARED, frames=frames, workers=1, progress=False)
+    return prepare_source(spec, Path(cache) / PREPARED, frames=frames, workers=1, progress=False)
+
+
+def prepare_here(frame_set: FrameSet, cache) -> dict:
+    """Prepare a frame set into the frames cache `cache` (one process) and return its files, {name: bytes}."""
+    paths = prepare_into(frame_set, cache)
     return {str(path.relative_to(cache)): path.read_bytes() for path in [*paths, paths[0].parent / MANIFEST]}
 
 

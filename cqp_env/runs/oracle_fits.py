@@ -1,13 +1,11 @@
-"""Oracle files (cqp_env.oracle) of many scenarios and run seeds, fitted in this process, on a local process pool, or
-as Ray jobs, one per world and segment, whose fits come back as values and are written by the driver, a file when its
-last segment has landed (cqp_env.runs.ray_backend). The file is what resumes, on either backend: a file whose
-segments did not all land is fitted again whole."""
+"""Oracle files (cqp_env.oracle) of many scenarios and run seeds, fitted in this process, or as jobs, one per world
+and segment, on a local process pool or on Ray, whose fits come back as values and are written by the driver, a file
+when its last segment has landed (cqp_env.runs.local_backend, cqp_env.runs.ray_backend). The file is what resumes, on
+every backend: a file whose segments did not all land is fitted again whole."""
 from __future__ import annotations
 
 import functools
 import json
-import multiprocessing
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,9 +15,8 @@ from cqp_env.core.storage import write_text_atomic
 from cqp_env.online.env import SegmentationStream
 from cqp_env.oracle import OracleBudget, current_oracle_file, oracle_key, scenario_oracles
 from cqp_env.runs.frame_sets import segment_frame_sets
-from cqp_env.runs.one_thread import one_thread
+from cqp_env.runs.local_backend import run_jobs_local
 from cqp_env.runs.ray_backend import Job, run_jobs
-from cqp_env.runs.runner import prepare_worlds
 
 
 @dataclass(frozen=True)
@@ -56,8 +53,8 @@ class OracleFile:
 
 @dataclass(frozen=True)
 class RemoteOracle:
-    """One segment of an oracle file fitted on a Ray worker from its node cache, after checking it fits what the
-    driver asked for."""
+    """One segment of an oracle file fitted in a worker from a frames cache (its node's on Ray), after checking it
+    fits what the driver asked for."""
 
     oracle: OracleFile
     key: str  # the driver's oracle key
@@ -83,8 +80,8 @@ class _Gathered:
             self.oracle.write({**part, "segments": [s for j in sorted(self.parts) for s in self.parts[j]["segments"]]})
 
 
-def ray_jobs(oracles) -> list:
-    """One Ray job per oracle file and segment, reading that segment's frame sets only."""
+def oracle_jobs(oracles) -> list:
+    """One job per oracle file and segment, reading that segment's frame sets only."""
     jobs = []
     for oracle in oracles:
         key, gathered = oracle.key(oracle.cache), _Gathered(oracle)
@@ -98,28 +95,18 @@ def ray_jobs(oracles) -> list:
 def fit_oracle_files(oracles, backend: str = "local", workers: int = 2, address: str | None = None,
                      progress: bool = True) -> None:
     """Fit and write every oracle file given (callers leave out the `current` ones): one at a time in this process
-    (workers=1), on a pool of `workers` processes after preparing their worlds here, or as Ray jobs, one per
-    segment. The bar counts segments (and, on Ray, the frame sets prepared on the cluster)."""
+    (workers=1), or as jobs, one per world and segment, on a pool of `workers` processes or on Ray. The bar counts
+    segments and the frame sets prepared."""
     oracles = list(oracles)
     total = sum(o.segments for o in oracles)
     with tqdm(total=total, desc="oracles", unit="segment", disable=not progress or not oracles) as bar:
+        if not oracles:
+            return
         if backend == "ray":
-            if oracles:
-                run_jobs(ray_jobs(oracles), workers, address, bar)
-        elif min(int(workers), len(oracles)) <= 1:
+            run_jobs(oracle_jobs(oracles), workers, address, bar)
+        elif int(workers) <= 1:
             for oracle in oracles:
                 oracle.write(oracle.fit())
                 bar.update(oracle.segments)
         else:
-            prepare_worlds((o.scenario, o.seed, o.cache) for o in oracles)  # a pool worker may not start its own pool
-            context = multiprocessing.get_context("forkserver")
-            with ProcessPoolExecutor(min(int(workers), len(oracles)), mp_context=context) as pool:
-                for oracle, _ in zip(oracles, pool.map(_fit_in_worker, oracles)):
-                    bar.update(oracle.segments)
-
-
-def _fit_in_worker(oracle: OracleFile) -> str:
-    """Pool worker: one oracle file, on one thread."""
-    with one_thread():
-        oracle.write(oracle.fit())
-    return str(oracle.path)
+            run_jobs_local(oracle_jobs(oracles), int(workers), bar)

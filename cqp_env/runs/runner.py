@@ -14,10 +14,8 @@ import csv
 import functools
 import io
 import json
-import multiprocessing
 import os
 import re
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,9 +30,9 @@ from cqp_env.online.run_key import run_key
 from cqp_env.scenarios import load_scenario
 from cqp_env.core.storage import keyed_result, write_text_atomic
 from cqp_env.online.scenario_frames import ScenarioFrames, results_cache_dir
-from cqp_env.core.workers import ignore_interrupts
 from cqp_env.runs.one_thread import one_thread
 from cqp_env.runs.frame_sets import world_frame_sets
+from cqp_env.runs.local_backend import run_jobs_local
 from cqp_env.runs.ray_backend import Job, run_jobs
 
 FRAME_COLUMNS = ("frame", "segment", "switch", "after_switch", "frames_since_switch", "loss", "segment_time",
@@ -273,25 +271,8 @@ def prepare_scenarios(scenarios, out_dir, cache_dir=None):
         ScenarioFrames(load_scenario(path), cache_dir=frames_cache(out_dir, cache_dir)).prepare()
 
 
-def prepare_tasks(tasks):
-    """Prepare every world the tasks' frame segments read, once each, in this process (`prepare_worlds`)."""
-    prepare_worlds((load_scenario(task.scenario), task.seed, frames_cache(task.out_dir)) for task in tasks)
-
-
-def prepare_worlds(worlds) -> None:
-    """Prepare each distinct world of (scenario, run seed, frames cache) triples once, in this process: a pool worker
-    may not start the preparation's own process pool, and two workers would otherwise prepare the same world twice."""
-    done = set()
-    for scenario, seed, cache in worlds:
-        key = (str(cache), scenario.name, scenario.world_seeds(seed))
-        if key in done or all(segment.kind == "problems" for segment in scenario.segments):
-            continue
-        ScenarioFrames(scenario, cache_dir=cache, run_seed=seed).prepare()
-        done.add(key)
-
-
 def _run_task(task: RunTask) -> str:
-    """Worker entry point: one thread for torch, BLAS and OpenMP per process (cqp_env.runs.one_thread)."""
+    """One run in this process, on one thread for torch, BLAS and OpenMP (cqp_env.runs.one_thread)."""
     learners.import_policies(task.imports)
     with one_thread():
         run_one(task.scenario, task.learner, task.seed, task.out_dir, dict(task.env_options), progress=False)
@@ -304,8 +285,8 @@ class RunKeyMismatch(RuntimeError):
 
 @dataclass(frozen=True)
 class RemoteRun:
-    """A run computed on a Ray worker from its node cache: checked against the driver's run key, then returned as
-    (summary, CSV text) for the driver to write."""
+    """A run computed in a worker from a frames cache (its node's on Ray, the one cache on a local pool): checked
+    against the driver's run key, then returned as (summary, CSV text) for the driver to write."""
 
     task: RunTask
     key: dict  # the driver's run key of the task
@@ -323,8 +304,9 @@ class RemoteRun:
         return summary, csv_text(rows)
 
 
-def ray_jobs(todo) -> list:
-    """The Ray jobs of unfinished runs: each computed on a worker and written into the driver's OUT by the driver."""
+def sweep_jobs(todo) -> list:
+    """The jobs of unfinished runs (cqp_env.runs.ray_backend.Job): each computed in a worker and written into OUT
+    by the driver."""
     jobs = []
     for task in todo:
         scenario = load_scenario(task.scenario)
@@ -347,8 +329,6 @@ def sweep(tasks, backend: str = "local", workers: int = 2, address: str | None =
     if int(workers) < 1:
         raise ValueError(f"workers must be ≥ 1, got {workers!r}")
     todo = [t for t in tasks if not is_finished(t)]
-    if backend == "local" and workers > 1:
-        prepare_tasks(todo)
     with tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc=desc, unit="run", disable=not progress) as bar:
         if backend == "ray":
             _sweep_ray(todo, workers, address, bar)
@@ -356,37 +336,16 @@ def sweep(tasks, backend: str = "local", workers: int = 2, address: str | None =
             for task in todo:
                 _run_task(task)
                 bar.update()
-        else:
-            # workers fork from a server that has imported the env once (spawn would import torch per worker;
-            # a plain fork would copy this process's threads)
-            context = multiprocessing.get_context("forkserver")
-            context.set_forkserver_preload(["torch", "cqp_env.online.env", "cqp_env.runs.runner", "learners"])
-            _run_pool(context, int(workers), todo, bar)
+        elif todo:
+            run_jobs_local(sweep_jobs(todo), int(workers), bar)
     return [t.stem for t in tasks]
-
-
-def _run_pool(context, workers: int, todo, bar):
-    """The tasks on a pool of `workers` processes; on Ctrl-C, SIGTERM or a failed run the runs still going are
-    stopped at once, not when they end."""
-    # the resource tracker (started with the pool) would warn of the semaphores of a terminated pool, which it frees
-    os.environ.setdefault("PYTHONWARNINGS", "ignore:resource_tracker:UserWarning")
-    pool = context.Pool(workers, initializer=ignore_interrupts)
-    try:
-        for _ in pool.imap_unordered(_run_task, todo):
-            bar.update()
-        pool.close()
-    except BaseException:
-        pool.terminate()
-        raise
-    finally:
-        pool.join()
 
 
 def _sweep_ray(todo, workers, address, bar):
     """The runs as Ray jobs (cqp_env.runs.ray_backend); the object store's peak is said at the end."""
     if not todo:
         return
-    record = run_jobs(ray_jobs(todo), workers, address, bar)
+    record = run_jobs(sweep_jobs(todo), workers, address, bar)
     message = (f"Ray: {len(todo)} runs, {record['prepared']} frame sets prepared on the cluster, object store peak "
                f"{record['object_store_peak'] / 1e6:.1f} MB of frames")
     if bar is not None and not bar.disable:

@@ -31,7 +31,7 @@ from cqp_env.crf.loss_file import resolve_loss
 from cqp_env.reproduce.chapter4 import figures
 from cqp_env.reproduce.chapter4 import tables
 from cqp_env.reproduce.chapter4.leaderboard import leaderboard, leaderboard_markdown
-from cqp_env.reproduce.chapter4.runs import fit_oracles, prepare_worlds
+from cqp_env.reproduce.chapter4.runs import fit_oracles
 from cqp_env.reproduce.chapter4.tables import figure_summary_markdown
 from cqp_env.runs.learner_specs import LEARNERS_PATH, tuned_specs
 from cqp_env.runs.plot_style import curves_label
@@ -181,12 +181,9 @@ def plan(config: Chapter4Config, losses, out) -> Plan:
 
 def run_all(plan_: Plan, config: Chapter4Config, out, backend: str = "local", workers: int = 2, progress=True,
             address: str | None = None):
-    """Prepare every world's frames once (on Ray, by the cluster), sweep every run (resumable), then fit the missing
-    oracles."""
+    """Sweep every run (resumable; each world's frames prepared once, by the backend's workers), then fit the
+    missing oracles."""
     tasks = plan_.tasks(out)
-    scenarios = {t.scenario.name: t.scenario for t in tasks}
-    if backend == "local":
-        prepare_worlds([scenarios[name] for name in sorted(scenarios)], config.run_seeds, out)
     sweep(tasks, backend=backend, workers=workers, address=address, progress=progress)
     fit_oracles([*plan_.drives.values(), *plan_.board.values()], config.run_seeds, out, config.oracle_budget,
                 backend=backend, workers=workers, address=address, progress=progress)

@@ -13,10 +13,9 @@ from pathlib import Path
 import yaml
 
 from cqp_env.runs.oracle_fits import OracleFile, fit_oracle_files
-from cqp_env.runs.runner import RunTask, read_csv
+from cqp_env.runs.runner import RunTask, frames_cache, read_csv
 from cqp_env.scenarios import Scenario, cut_mapping, load_scenario
 from cqp_env.core.storage import write_text_atomic
-from cqp_env.online.scenario_frames import ScenarioFrames, results_cache_dir
 
 WORLDS = "evaluation"
 
@@ -74,20 +73,13 @@ def oracle_file(out, scenario: Scenario, seed: int) -> Path:
     return RunTask(scenario, "oracle", int(seed), str(out), (("loss", ORACLE_LOSS),)).summary_path
 
 
-def prepare_worlds(scenarios, seeds, out):
-    """Prepare the frames of every cut scenario's worlds of every run seed once, before workers start."""
-    for scenario in scenarios:
-        for seed in seeds:
-            ScenarioFrames(scenario, cache_dir=results_cache_dir(out), run_seed=int(seed)).prepare()
-
-
 ORACLE_LOSS = "thesis"  # the oracle is fitted from ground truth: its Θ and accuracy do not depend on the loss
 
 
 def fit_oracles(scenarios, seeds, out, budget, backend: str = "local", workers: int = 2, address: str | None = None,
                 progress: bool = True):
     """The oracle of every cut scenario and run seed that has none yet, on the backend (cqp_env.runs.oracle_fits)."""
-    oracles = [OracleFile(oracle_file(out, s, k), s, int(k), results_cache_dir(out), budget, {"loss": ORACLE_LOSS})
+    oracles = [OracleFile(oracle_file(out, s, k), s, int(k), frames_cache(out), budget, {"loss": ORACLE_LOSS})
                for s in scenarios for k in seeds]
     fit_oracle_files([o for o in oracles if not o.current()], backend, workers, address, progress)
 
