@@ -63,7 +63,7 @@ RECORDS = {
                             "the flagship's tables as printed before verdicts (its data: experiment flagship)",
                             "benchmarks/flagship.py, now experiment flagship"),
     "realtime-profile-2026-12-25": ("docs/results/2026-12-25-realtime-profile.md", "per-stage profile of real and "
-                                    "world frames, quiet and with a second job (now: the timing suite)",
+                                    "world frames, quiet and with a second job (again: benchmarks/realtime_profile.py)",
                                     f"benchmarks/bench_realtime.py --passes 3 (gone after {TIMINGS_GONE})"),
     "solver-speed-2026-12-15": ("docs/results/solver_speed.md", "the solvers' times, m = 50 to 3200 (now: the "
                                 "timing suite's solver)", f"benchmarks/bench_solvers.py (gone after {TIMINGS_GONE})"),
