@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from .materials import MATERIAL_ID
@@ -66,16 +67,45 @@ class MeshBuilder:
 
 
 def rotate(vectors, matrix):
-    """vectors (N×3) @ matrix.T for a 3×3 matrix, written out: far faster than a BLAS call on N×3 arrays
-    when the cores are busy, and free of threading."""
-    m = np.asarray(matrix, dtype=vectors.dtype)
-    return vectors[:, 0:1] * m[:, 0] + vectors[:, 1:2] * m[:, 1] + vectors[:, 2:3] * m[:, 2]
+    """vectors (N×3) @ matrix.T for a 3×3 matrix, in one compiled pass: far faster than a BLAS call on N×3 arrays
+    when the cores are busy, and free of threading; each entry sums its three products from the first."""
+    return _rotated(vectors, np.asarray(matrix, dtype=vectors.dtype))
+
+
+@numba.njit(cache=True, nogil=True)
+def _rotated(vectors, m):
+    out = np.empty((len(vectors), 3), vectors.dtype)
+    for n in range(len(vectors)):
+        x, y, z = vectors[n, 0], vectors[n, 1], vectors[n, 2]
+        for i in range(3):
+            out[n, i] = x * m[i, 0] + y * m[i, 1] + z * m[i, 2]
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def rotate_each(vectors, matrices, owner):
+    """vectors[n] (N×3) rotated by matrices[owner[n]] (K×3×3), the products summed as np.einsum sums them: onto a
+    zero, from the first (so that three products of -0.0 give +0.0)."""
+    out = np.zeros((len(vectors), 3), vectors.dtype)
+    for n in range(len(vectors)):
+        m = matrices[owner[n]]
+        x, y, z = vectors[n, 0], vectors[n, 1], vectors[n, 2]
+        for i in range(3):
+            out[n, i] = out[n, i] + x * m[i, 0] + y * m[i, 1] + z * m[i, 2]
+    return out
 
 
 def dot3(vectors, direction):
-    """vectors (N×3) · direction (3,), written out (see `rotate`)."""
-    d = np.asarray(direction, dtype=vectors.dtype)
-    return vectors[:, 0] * d[0] + vectors[:, 1] * d[1] + vectors[:, 2] * d[2]
+    """vectors (N×3) · direction (3,), in one compiled pass (see `rotate`)."""
+    return _dotted(vectors, np.asarray(direction, dtype=vectors.dtype))
+
+
+@numba.njit(cache=True, nogil=True)
+def _dotted(vectors, d):
+    out = np.empty(len(vectors), vectors.dtype)
+    for n in range(len(vectors)):
+        out[n] = vectors[n, 0] * d[0] + vectors[n, 1] * d[1] + vectors[n, 2] * d[2]
+    return out
 
 
 def _rotation_entries(yaw, pitch, roll):

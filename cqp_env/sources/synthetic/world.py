@@ -15,9 +15,10 @@ import open3d as o3d
 
 from ..frame import Frame
 from .actors import CAR_COLOURS, CLOTH_COLOURS, SKIN_COLOURS, cyclist_mesh, pedestrian_mesh, vehicle_mesh
+from .hit_attributes import hit_attributes
 from .layout import CHUNK_LENGTH, ChunkBuilder, far_ground
 from .materials import MATERIAL_CLASS, MATERIAL_PENETRATION, NO_HIT
-from .meshes import Mesh, dot3, rotate
+from .meshes import Mesh, dot3, rotate, rotate_each
 from .motion import FRAME_RATE, RoadUsers, ego_motion
 from .profile import load_profile
 from .route import route
@@ -82,19 +83,10 @@ def _cast(scene: _Scene, origins, directions) -> _Hits:
     rays[:, 3:] = directions
     result = scene.scene.cast_rays(o3d.core.Tensor.from_numpy(rays), nthreads=scene.threads)
     t = result["t_hit"].numpy()
-    miss = ~np.isfinite(t)
-    prim = result["primitive_ids"].numpy().astype(np.int64)
-    prim[miss] = len(scene.attributes) - 1
-    attributes = np.take(scene.attributes, prim, axis=0)
-    normal = result["primitive_normals"].numpy()
-    bary = result["primitive_uvs"].numpy()
-    material = attributes[:, 5].astype(np.uint8)
-    material[miss] = NO_HIT
-    corners = attributes[:, 6:]
-    uv = (corners[:, 0:2] + bary[:, :1] * (corners[:, 2:4] - corners[:, 0:2])
-          + bary[:, 1:] * (corners[:, 4:6] - corners[:, 0:2]))
-    normal = np.where((np.einsum("ij,ij->i", normal, directions) > 0)[:, None], -normal, normal)
-    return _Hits(t, normal, material, uv, attributes[:, :3], attributes[:, 3:5])
+    normal, material, uv, colour, param = hit_attributes(
+        t, result["primitive_ids"].numpy(), result["primitive_normals"].numpy(), result["primitive_uvs"].numpy(),
+        np.ascontiguousarray(directions), scene.attributes, NO_HIT)
+    return _Hits(t, normal, material, uv, colour, param)
 
 
 class SyntheticDrive:
@@ -187,9 +179,8 @@ class SyntheticDrive:
         times = sweep_times(self.horizontal_resolution_deg)
         poses = self.route.bend_poses(self.ego.poses(t + times), origin_x).astype(np.float32)
         columns = len(times)
-        dirs = lidar_dirs.reshape(-1, columns, 3)
-        world = np.einsum("cij,rcj->rci", poses[:, :3, :3], dirs).reshape(-1, 3)
-        origins = np.broadcast_to(poses[None, :, :3, 3], dirs.shape).reshape(-1, 3)
+        world = rotate_each(lidar_dirs, np.ascontiguousarray(poses[:, :3, :3]), np.arange(len(lidar_dirs)) % columns)
+        origins = np.broadcast_to(poses[None, :, :3, 3], (len(lidar_dirs) // columns, columns, 3)).reshape(-1, 3)
         return origins, world
 
     def _tick(self, key, since):
@@ -240,8 +231,7 @@ class SyntheticDrive:
         poses = self.route.bend_poses(np.stack([a.pose for a in actors]), origin_x)
         mesh = Mesh.concat(meshes)
         owner = np.repeat(np.arange(len(actors)), [len(m.vertices) for m in meshes])
-        rotation = poses[:, :3, :3].astype(np.float32)[owner]
-        mesh.vertices = (np.einsum("nij,nj->ni", rotation, mesh.vertices)
+        mesh.vertices = (rotate_each(mesh.vertices, poses[:, :3, :3].astype(np.float32), owner)
                          + poses[:, :3, 3].astype(np.float32)[owner])
         return mesh
 

@@ -1,0 +1,126 @@
+"""The simulated world's compiled loops against the numpy forms they replaced, kept here as the reference: the same
+bits on random inputs (with the near-zero and signed-zero cases where an order of operations would show) and on
+the rays of a rendered frame."""
+from __future__ import annotations
+
+import numpy as np
+import open3d as o3d
+import pytest
+
+from cqp_env.sources.synthetic import SyntheticDrive
+from cqp_env.sources.synthetic.hit_attributes import hit_attributes
+from cqp_env.sources.synthetic.materials import NO_HIT
+from cqp_env.sources.synthetic.meshes import Mesh, dot3, rotate, rotate_each
+from cqp_env.sources.synthetic.sensors import camera_rays
+from cqp_env.sources.synthetic.world import _attributes, _scene
+
+
+def same_bits(a, b):
+    """Equal dtype, shape and bytes (so -0.0 ≠ 0.0 and NaN = NaN)."""
+    a, b = np.ascontiguousarray(a), np.ascontiguousarray(b)
+    return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+
+
+@pytest.fixture(scope="module")
+def camera_cast():
+    """Frame 20 of urban-traffic seed 7: its scene, camera directions and open3d's raw closest hits."""
+    drive = SyntheticDrive("urban-traffic", seed=7, horizontal_resolution_deg=2.0, threads=1)
+    layout_pose = drive.ego.pose(2.0)
+    pose = drive.route.bend_pose(layout_pose)
+    static, attributes, origin_x = drive._street(layout_pose[0, 3])
+    moving = drive._moving_mesh(2.0, origin_x)
+    scene = _scene(Mesh.concat([static, moving]), origin_x, np.vstack([attributes, _attributes(moving)]), 1)
+    rotation = pose[:3, :3].astype(np.float32)
+    origin, directions = camera_rays()
+    rays = np.empty((len(directions), 6), np.float32)
+    rays[:, :3] = rotation @ origin + (pose[:3, 3] - (origin_x, 0, 0)).astype(np.float32)
+    rays[:, 3:] = rotate_reference(directions, rotation)
+    result = scene.scene.cast_rays(o3d.core.Tensor.from_numpy(rays), nthreads=1)
+    return scene, rays[:, 3:].copy(), {key: result[key].numpy() for key in
+                                      ("t_hit", "primitive_ids", "primitive_normals", "primitive_uvs")}
+
+
+# -- numpy references: the code the kernels replaced --------------------------------------------------------------
+def rotate_reference(vectors, matrix):
+    m = np.asarray(matrix, dtype=vectors.dtype)
+    return vectors[:, 0:1] * m[:, 0] + vectors[:, 1:2] * m[:, 1] + vectors[:, 2:3] * m[:, 2]
+
+
+def dot3_reference(vectors, direction):
+    d = np.asarray(direction, dtype=vectors.dtype)
+    return vectors[:, 0] * d[0] + vectors[:, 1] * d[1] + vectors[:, 2] * d[2]
+
+
+def hit_attributes_reference(t, primitive, normal, bary, directions, attributes):
+    miss = ~np.isfinite(t)
+    prim = primitive.astype(np.int64)
+    prim[miss] = len(attributes) - 1
+    rows = np.take(attributes, prim, axis=0)
+    material = rows[:, 5].astype(np.uint8)
+    material[miss] = NO_HIT
+    corners = rows[:, 6:]
+    uv = (corners[:, 0:2] + bary[:, :1] * (corners[:, 2:4] - corners[:, 0:2])
+          + bary[:, 1:] * (corners[:, 4:6] - corners[:, 0:2]))
+    normal = np.where((np.einsum("ij,ij->i", normal, directions) > 0)[:, None], -normal, normal)
+    return normal, material, uv, rows[:, :3], rows[:, 3:5]
+
+
+def random_vectors(rng, n, dtype=np.float32):
+    """Random vectors with zeros, signed zeros and tiny components mixed in."""
+    v = rng.normal(size=(n, 3)).astype(dtype)
+    v[rng.random((n, 3)) < 0.05] = 0.0
+    v[rng.random((n, 3)) < 0.05] = -0.0
+    v[rng.random((n, 3)) < 0.05] *= dtype(1e-30)
+    return v
+
+
+# -- the kernels --------------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_rotate_and_dot3_are_the_written_out_sums(dtype):
+    rng = np.random.default_rng(0)
+    vectors = random_vectors(rng, 20_000, dtype)
+    matrix = rng.normal(size=(3, 3))
+    assert same_bits(rotate(vectors, matrix), rotate_reference(vectors, matrix))
+    assert same_bits(rotate(vectors[::3], matrix), rotate_reference(vectors[::3], matrix))  # a strided view
+    assert same_bits(dot3(vectors, matrix[0]), dot3_reference(vectors, matrix[0]))
+
+
+def test_rotate_each_is_einsum():
+    rng = np.random.default_rng(1)
+    columns = 97
+    matrices = rng.normal(size=(columns, 3, 3)).astype(np.float32)
+    vectors = random_vectors(rng, 64 * columns)
+    vectors[rng.random(len(vectors)) < 0.05] = -0.0
+    swept = np.einsum("cij,rcj->rci", matrices, vectors.reshape(-1, columns, 3)).reshape(-1, 3)
+    assert same_bits(rotate_each(vectors, matrices, np.arange(len(vectors)) % columns), swept)
+    owner = rng.integers(0, columns, len(vectors))
+    assert same_bits(rotate_each(vectors, matrices, owner), np.einsum("nij,nj->ni", matrices[owner], vectors))
+
+
+def test_hit_attributes_on_a_rendered_frame(camera_cast):
+    scene, directions, raw = camera_cast
+    args = (raw["t_hit"], raw["primitive_ids"], raw["primitive_normals"], raw["primitive_uvs"], directions)
+    assert np.isfinite(raw["t_hit"]).mean() < 0.99  # some sky
+    for fast, reference in zip(hit_attributes(*args, scene.attributes, NO_HIT),
+                               hit_attributes_reference(*args, scene.attributes)):
+        assert same_bits(fast, reference)
+
+
+def test_hit_attributes_on_random_hits():
+    rng = np.random.default_rng(2)
+    n, triangles = 50_000, 300
+    attributes = rng.normal(size=(triangles + 1, 12)).astype(np.float32)
+    attributes[:, 5] = rng.integers(0, NO_HIT, triangles + 1)
+    attributes[-1] = 0.0
+    t = rng.exponential(20.0, n).astype(np.float32)
+    t[rng.random(n) < 0.2] = np.inf
+    primitive = rng.integers(0, triangles, n).astype(np.uint32)
+    primitive[~np.isfinite(t)] = np.iinfo(np.uint32).max
+    directions = random_vectors(rng, n)
+    normal = random_vectors(rng, n)
+    grazing = rng.random(n) < 0.3  # normals all but perpendicular to the ray
+    normal[grazing] = np.cross(directions[grazing], rng.normal(size=(grazing.sum(), 3))).astype(np.float32)
+    bary = rng.random((n, 2)).astype(np.float32)
+    args = (t, primitive, normal, bary, directions)
+    for fast, reference in zip(hit_attributes(*args, attributes, NO_HIT), hit_attributes_reference(*args, attributes)):
+        assert same_bits(fast, reference)
