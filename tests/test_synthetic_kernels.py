@@ -9,9 +9,12 @@ import pytest
 
 from cqp_env.sources.synthetic import SyntheticDrive
 from cqp_env.sources.synthetic.hit_attributes import hit_attributes
+from cqp_env.sources.synthetic.irradiance import diffuse_light, hazed
 from cqp_env.sources.synthetic.materials import NO_HIT
 from cqp_env.sources.synthetic.meshes import Mesh, dot3, rotate, rotate_each
+from cqp_env.sources.synthetic.sensor_response import sensor_response
 from cqp_env.sources.synthetic.sensors import camera_rays
+from cqp_env.sources.synthetic.textures import TILE, _noise_tile, noise
 from cqp_env.sources.synthetic.world import _attributes, _scene
 
 
@@ -63,6 +66,44 @@ def hit_attributes_reference(t, primitive, normal, bary, directions, attributes)
           + bary[:, 1:] * (corners[:, 4:6] - corners[:, 0:2]))
     normal = np.where((np.einsum("ij,ij->i", normal, directions) > 0)[:, None], -normal, normal)
     return normal, material, uv, rows[:, :3], rows[:, 3:5]
+
+
+def noise_reference(u, v, cell):
+    tile = _noise_tile()
+    x, y = u / cell, v / cell
+    fx, fy = np.floor(x), np.floor(y)
+    ax, ay = (x - fx).astype(np.float32), (y - fy).astype(np.float32)
+    i0, j0 = fx.astype(np.int64) & (TILE - 1), fy.astype(np.int64) & (TILE - 1)
+    i1, j1 = (i0 + 1) & (TILE - 1), (j0 + 1) & (TILE - 1)
+    top = tile[j0, i0] * (1 - ax) + tile[j0, i1] * ax
+    bottom = tile[j1, i0] * (1 - ax) + tile[j1, i1] * ax
+    return top * (1 - ay) + bottom * ay
+
+
+def diffuse_light_reference(albedo, normal, sun, sky_light, sun_direction, sun_rgb, ambient_rgb, bounce):
+    cos_sun = np.clip(dot3_reference(normal, sun_direction), 0, None) * sun
+    up = normal[:, 2]
+    sky_view = (0.5 + 0.5 * up) * sky_light
+    colour = np.multiply.outer(cos_sun, sun_rgb)
+    colour += np.multiply.outer(sky_view, ambient_rgb)
+    colour += np.multiply.outer(0.5 - 0.5 * up, bounce)
+    colour *= albedo
+    return colour
+
+
+def hazed_reference(colour, transmission, horizon):
+    colour = colour.copy()
+    colour -= horizon
+    colour *= transmission[:, None]
+    colour += horizon
+    return colour
+
+
+def sensor_response_reference(image, gain, tone, sigma, noise, steps_per_unit):
+    image = image * gain
+    index = np.clip(image * steps_per_unit, 0, len(tone) - 1).astype(np.int32)
+    image = tone[index] + sigma[index] * noise
+    return np.clip(image * 255 + 0.5, 0, 255).astype(np.uint8)
 
 
 def random_vectors(rng, n, dtype=np.float32):
@@ -124,3 +165,45 @@ def test_hit_attributes_on_random_hits():
     args = (t, primitive, normal, bary, directions)
     for fast, reference in zip(hit_attributes(*args, attributes, NO_HIT), hit_attributes_reference(*args, attributes)):
         assert same_bits(fast, reference)
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_noise_is_the_bilinear_numpy_form(dtype):
+    rng = np.random.default_rng(3)
+    u, v = (rng.normal(0, 300, 100_000).astype(dtype) for _ in range(2))
+    u[:100] = np.round(u[:100])          # on cell corners
+    v[100:200] = -0.0
+    for cell in (0.055, 1.0, 90.0):
+        assert same_bits(noise(u, v, cell), noise_reference(u, v, cell))
+        assert same_bits(noise(u[::7] + 41.0, v[::7], cell * 0.45), noise_reference(u[::7] + 41.0, v[::7], cell * 0.45))
+
+
+def test_diffuse_light_and_haze_are_the_numpy_forms():
+    rng = np.random.default_rng(4)
+    n = 50_000
+    normal = random_vectors(rng, n)
+    sun_direction = np.array([0.3, -0.2, 0.93], np.float32)
+    normal[:1000] = np.cross(sun_direction, rng.normal(size=(1000, 3))).astype(np.float32)  # cos_sun ≈ ±0
+    normal[1000:1010] = np.nan
+    albedo = rng.random((n, 3)).astype(np.float32)
+    sun = (rng.random(n) < 0.5).astype(np.float32)
+    sky_light = np.where(rng.random(n) < 0.2, np.float32(0.3), np.float32(1.0)).astype(np.float32)
+    rgb = [rng.random(3).astype(np.float32) for _ in range(3)]
+    args = (albedo, normal, sun, sky_light, sun_direction, *rgb)
+    colour = diffuse_light(*args)
+    assert same_bits(colour, diffuse_light_reference(*args))
+    transmission = np.exp(-rng.exponential(30.0, n).astype(np.float32) / np.float32(80.0))
+    assert same_bits(hazed(colour.copy(), transmission, rgb[0]), hazed_reference(colour, transmission, rgb[0]))
+
+
+def test_sensor_response_is_the_numpy_form():
+    rng = np.random.default_rng(5)
+    image = rng.exponential(0.5, (60, 80, 3)).astype(np.float32)
+    image[0, :10, 0] = [0.0, -0.0, 1e-30, 4.0, 1e9, -1.0, 0.999, 1.0, 2.0, 3.999]  # the clips' corners
+    gain = rng.uniform(0.5, 1.5, image.shape).astype(np.float32)
+    tone = np.sqrt(np.linspace(0, 1, 4096, dtype=np.float32))
+    sigma = np.sqrt(np.float32(0.004 ** 2) + np.float32(0.006 ** 2) * tone)
+    field = rng.standard_normal((120, 160, 3), dtype=np.float32)
+    window = field[7:67, 11:91]  # a view, as develop's noise window is
+    args = (image, gain, tone, sigma, window, np.float32(1024.0))
+    assert same_bits(sensor_response(*args), sensor_response_reference(*args))

@@ -8,10 +8,12 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
+from .irradiance import diffuse_light, hazed
 from .meshes import dot3, rotate
 from .profile import Profile
 from .sensors import camera_rays
 from .rng import generator
+from .sensor_response import sensor_response
 from .textures import noise
 
 
@@ -98,13 +100,8 @@ def radiance(albedo, normal, view, sun, sky_light, gloss, light: Light):
     """Radiance (N×3) of surface hits: diffuse sun (times its visibility `sun`), sky light from the upper
     hemisphere (times `sky_light`) and light reflected by the ground from the lower one, plus a sky
     reflection on glossy surfaces weighted by Schlick's Fresnel term."""
-    cos_sun = np.clip(dot3(normal, light.sun_direction), 0, None) * sun
-    up = normal[:, 2]
-    sky_view = (0.5 + 0.5 * up) * sky_light                    # view factors of sky and ground
-    colour = np.multiply.outer(cos_sun, light.sun_rgb)
-    colour += np.multiply.outer(sky_view, light.ambient_rgb)
-    colour += np.multiply.outer(0.5 - 0.5 * up, ground_bounce(light))
-    colour *= albedo
+    colour = diffuse_light(albedo, normal, sun, sky_light, light.sun_direction, light.sun_rgb, light.ambient_rgb,
+                           ground_bounce(light))
     glossy = gloss > 0
     if np.any(glossy):
         n, d = normal[glossy], view[glossy]
@@ -127,11 +124,7 @@ def ground_bounce(light: Light) -> np.ndarray:
 
 def haze(colour, distance, light: Light):
     """Blend towards the horizon colour with distance (Koschmieder's law); works in place on `colour`."""
-    transmission = np.exp(distance * np.float32(-1.0 / light.visibility))[:, None]
-    colour -= light.horizon_rgb
-    colour *= transmission
-    colour += light.horizon_rgb
-    return colour
+    return hazed(colour, np.exp(distance * np.float32(-1.0 / light.visibility)), light.horizon_rgb)
 
 
 def motion_blur(linear, depth, pose_now, pose_open, calibration, samples=5):
@@ -158,14 +151,12 @@ def develop(linear, light: Light, camera: CameraModel, rng) -> np.ndarray:
     curve, read and shot noise, quantisation."""
     h, w, _ = linear.shape
     image = cv2.GaussianBlur(linear, (0, 0), camera.blur_sigma) if camera.blur_sigma > 0 else linear
-    image = image * _exposure_map(h, w, *(light.gains * light.exposure * EXPOSURE_SCALE).tolist())
+    gain = _exposure_map(h, w, *(light.gains * light.exposure * EXPOSURE_SCALE).tolist())
     # tone curve: linear up to the white point, where the sensor clips, then display gamma; through a lookup table
-    index = np.clip(image * np.float32(TONE_STEPS / TONE_MAX), 0, TONE_STEPS - 1).astype(np.int32)
     tone = _tone_table()
     # read noise plus shot noise growing with the signal
     sigma = np.sqrt(np.float32(camera.noise ** 2) + np.float32((camera.noise * 1.5) ** 2) * tone)
-    image = tone[index] + sigma[index] * _noise_window(rng, h, w)
-    return np.clip(image * 255 + 0.5, 0, 255).astype(np.uint8)
+    return sensor_response(image, gain, tone, sigma, _noise_window(rng, h, w), np.float32(TONE_STEPS / TONE_MAX))
 
 
 def _noise_window(rng, h, w):

@@ -8,6 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import lru_cache
 
+import numba
 import numpy as np
 from scipy.ndimage import gaussian_filter
 
@@ -28,16 +29,26 @@ def _noise_tile():
 
 
 def noise(u, v, cell: float):
-    """Bilinear value noise at (u, v) metres with the given cell size (period TILE·cell)."""
-    tile = _noise_tile()
-    x, y = u / cell, v / cell
-    fx, fy = np.floor(x), np.floor(y)
-    ax, ay = (x - fx).astype(np.float32), (y - fy).astype(np.float32)
-    i0, j0 = fx.astype(np.int64) & (TILE - 1), fy.astype(np.int64) & (TILE - 1)
-    i1, j1 = (i0 + 1) & (TILE - 1), (j0 + 1) & (TILE - 1)
-    top = tile[j0, i0] * (1 - ax) + tile[j0, i1] * ax
-    bottom = tile[j1, i0] * (1 - ax) + tile[j1, i1] * ax
-    return top * (1 - ay) + bottom * ay
+    """Bilinear value noise at (u, v) metres with the given cell size (period TILE·cell), float32."""
+    return _bilinear_noise(_noise_tile(), u, v, u.dtype.type(cell), v.dtype.type(cell))
+
+
+@numba.njit(cache=True, nogil=True)
+def _bilinear_noise(tile, u, v, cell_u, cell_v):
+    """`noise` in one compiled pass: the numpy form's operations in its order, in the inputs' float type until
+    the cell fractions, which are float32 as is the rest."""
+    out = np.empty(len(u), np.float32)
+    one = np.float32(1)
+    for n in range(len(u)):
+        x, y = u[n] / cell_u, v[n] / cell_v
+        fx, fy = np.floor(x), np.floor(y)
+        ax, ay = np.float32(x - fx), np.float32(y - fy)
+        i0, j0 = np.int64(fx) & (TILE - 1), np.int64(fy) & (TILE - 1)
+        i1, j1 = (i0 + 1) & (TILE - 1), (j0 + 1) & (TILE - 1)
+        top = tile[j0, i0] * (one - ax) + tile[j0, i1] * ax
+        bottom = tile[j1, i0] * (one - ax) + tile[j1, i1] * ax
+        out[n] = top * (one - ay) + bottom * ay
+    return out
 
 
 def _hash(i, j):
