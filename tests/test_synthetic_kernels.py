@@ -14,6 +14,7 @@ from cqp_env.sources.synthetic.materials import NO_HIT
 from cqp_env.sources.synthetic.meshes import Mesh, dot3, rotate, rotate_each
 from cqp_env.sources.synthetic.sensor_response import sensor_response
 from cqp_env.sources.synthetic.sensors import camera_rays
+from cqp_env.sources.synthetic.surface_rays import surface_rays
 from cqp_env.sources.synthetic.textures import TILE, _noise_tile, noise
 from cqp_env.sources.synthetic.world import _attributes, _scene
 
@@ -207,3 +208,14 @@ def test_sensor_response_is_the_numpy_form():
     window = field[7:67, 11:91]  # a view, as develop's noise window is
     args = (image, gain, tone, sigma, window, np.float32(1024.0))
     assert same_bits(sensor_response(*args), sensor_response_reference(*args))
+
+
+def test_surface_rays_are_the_gathered_offsets():
+    rng = np.random.default_rng(6)
+    position, normal = random_vectors(rng, 30_000) * np.float32(40), random_vectors(rng, 30_000)
+    index = np.flatnonzero(rng.random(30_000) < 0.6)
+    direction = np.array([0.1, -0.4, 0.91], np.float32)
+    rays = np.empty((len(index), 6), np.float32)
+    rays[:, :3] = position[index] + normal[index] * np.float32(0.03)
+    rays[:, 3:] = direction
+    assert same_bits(surface_rays(position, normal, index, direction, np.float32(0.03)), rays)

@@ -26,6 +26,7 @@ from .sensors import (IMAGE_HEIGHT, IMAGE_WIDTH, camera_rays, kitti_calibration,
                       sweep_times)
 from .shading import camera_model, develop, haze, lighting, motion_blur, radiance, sky
 from .rng import generator
+from .surface_rays import surface_rays
 from .textures import surface
 
 CHUNKS_BEHIND, CHUNKS_AHEAD = 4, 10
@@ -265,7 +266,7 @@ class SyntheticDrive:
         sky_light = np.ones(len(position), np.float32)
         facing = np.flatnonzero(dot3(normal, self.light.sun_direction) > 0)
         if self.light.overcast < 1 and len(facing):
-            sun[facing] = ~self._occluded(scene, position[facing], normal[facing], self.light.sun_direction)
+            sun[facing] = ~self._occluded(scene, position, normal, facing, self.light.sun_direction)
         # sky cover varies slowly: test it on every second pixel of every second row, spread to 2×2 blocks
         upward = (normal[:, 2] > 0.7).reshape(IMAGE_HEIGHT, IMAGE_WIDTH)
         sampled = np.zeros_like(upward)
@@ -273,17 +274,15 @@ class SyntheticDrive:
         up = np.flatnonzero(sampled)
         if len(up):
             covered = np.zeros_like(upward)
-            covered.ravel()[up] = self._occluded(scene, position[up], normal[up], np.array([0, 0, 1], np.float32),
+            covered.ravel()[up] = self._occluded(scene, position, normal, up, np.array([0, 0, 1], np.float32),
                                                  AMBIENT_REACH)
             blocks = np.repeat(np.repeat(covered[::2, ::2], 2, axis=0), 2, axis=1)[:IMAGE_HEIGHT, :IMAGE_WIDTH]
             sky_light[(blocks & upward).ravel()] = AMBIENT_UNDER
         return sun, sky_light
 
-    def _occluded(self, scene, position, normal, direction, reach=np.inf):
-        """Whether rays from just above the surfaces towards `direction` hit something within `reach`."""
-        rays = np.empty((len(position), 6), np.float32)
-        rays[:, :3] = position + normal * np.float32(SHADOW_BIAS)
-        rays[:, 3:] = direction
+    def _occluded(self, scene, position, normal, index, direction, reach=np.inf):
+        """Whether rays from just above the surfaces of hits `index` towards `direction` hit something within `reach`."""
+        rays = surface_rays(position, normal, index, direction, np.float32(SHADOW_BIAS))
         clock = perf_counter()
         blocked = scene.scene.test_occlusions(o3d.core.Tensor.from_numpy(rays), tfar=reach,
                                               nthreads=scene.threads).numpy()
