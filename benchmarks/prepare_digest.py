@@ -11,30 +11,19 @@ and so are the laser figures of `meta`. `--compare` exits 1 naming every field t
 from __future__ import annotations
 
 import argparse
-import hashlib
-import json
 import sys
 from pathlib import Path
 
-import numpy as np
 from tqdm import tqdm
 
 from cqp_env.perception.pipeline import PerceptionModels, PerceptionSettings, prepare_frame
 from cqp_env.sources import open_source
-from cqp_env.core.storage import write_text_atomic
+from cqp_env.core.digests import array_digest, report_digests
 
 KITTI_OBJECT = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "kitti_object"
 FIELDS = ("superpixels", "unary", "plda", "fcn", "edges", "dissim", "group", "laser_hit", "on_ground", "agree",
           "differ", "gt", "size")
 META = ("zeta", "ground_height", "ground_fitted", "laser_points", "laser_clusters", "laser_groups")
-
-
-def array_digest(array) -> str:
-    """Hex SHA-256 of an array's dtype, shape and bytes."""
-    array = np.ascontiguousarray(array)
-    digest = hashlib.sha256(f"{array.dtype.str}{array.shape}".encode())
-    digest.update(array.tobytes())
-    return digest.hexdigest()[:20]
 
 
 def frame_digests(problem) -> dict:
@@ -59,17 +48,8 @@ def main():
         source = open_source(spec)
         for i in tqdm(range(len(source)), desc=spec[-40:], unit="frame"):
             digests[f"{spec}#{i}"] = frame_digests(prepare_frame(source.frame(i), settings, models))
-    if args.out:
-        write_text_atomic(args.out, json.dumps(digests, indent=1, sort_keys=True))
-    if args.compare:
-        reference = json.loads(Path(args.compare).read_text())
-        differ = [f"{frame} {name}" for frame, fields in reference.items() for name, value in fields.items()
-                  if digests.get(frame, {}).get(name) != value]
-        missing = sorted(set(reference) - set(digests))
-        print(f"{len(digests)} frames compared with {args.compare}: "
-              + ("identical bit for bit" if not differ else f"{len(differ)} fields differ: {differ[:20]}")
-              + (f"; frames not prepared here: {missing}" if missing else ""))
-        sys.exit(1 if differ else 0)
+    if not report_digests(digests, args.out, args.compare):
+        sys.exit(1)
 
 
 if __name__ == "__main__":

@@ -17,12 +17,11 @@ import hashlib
 import json
 import sys
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-from cqp_env.core.storage import write_text_atomic
+from cqp_env.core.digests import array_digest, report_digests
 from cqp_env.sources.spec import SourceSpec
 from cqp_env.sources.synthetic import SyntheticDrive
 from cqp_env.sources.synthetic.layout import CHUNK_LENGTH
@@ -40,14 +39,6 @@ CASES = (
      0, True),
     ("no-sweep-1-thread", "synthetic:residential?seed=11", 1, False),
 )
-
-
-def array_digest(array) -> str:
-    """Hex SHA-256 of an array's dtype, shape and bytes."""
-    array = np.ascontiguousarray(array)
-    digest = hashlib.sha256(f"{array.dtype.str}{array.shape}".encode())
-    digest.update(array.tobytes())
-    return digest.hexdigest()[:20]
 
 
 def frame_digests(frame) -> dict:
@@ -85,18 +76,8 @@ def main():
         drive = drive_of(spec, threads, sweep_motion)
         for i in tqdm(boundary_frames(drive), desc=name, unit="frame"):
             digests[f"{name} {spec}#{i}"] = frame_digests(drive.frame(i))
-    if args.out:
-        write_text_atomic(args.out, json.dumps(digests, indent=1, sort_keys=True))
-    if args.compare:
-        reference = json.loads(Path(args.compare).read_text())
-        differ = [f"{frame} {name}" for frame, fields in reference.items() for name, value in fields.items()
-                  if digests.get(frame, {}).get(name) != value]
-        missing = sorted(set(reference) - set(digests))
-        arrays = sum(len(fields) for fields in reference.values())
-        print(f"{len(digests)} frames ({arrays} digests) compared with {args.compare}: "
-              + ("identical bit for bit" if not differ else f"{len(differ)} differ: {differ[:20]}")
-              + (f"; frames not rendered here: {missing}" if missing else ""))
-        sys.exit(1 if differ or missing else 0)
+    if not report_digests(digests, args.out, args.compare):
+        sys.exit(1)
 
 
 if __name__ == "__main__":
