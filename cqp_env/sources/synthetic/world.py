@@ -15,9 +15,10 @@ import open3d as o3d
 
 from ..frame import Frame
 from .actors import CAR_COLOURS, CLOTH_COLOURS, SKIN_COLOURS, cyclist_mesh, pedestrian_mesh, vehicle_mesh
+from .hit_attributes import hit_attributes
 from .layout import CHUNK_LENGTH, ChunkBuilder, far_ground
 from .materials import MATERIAL_CLASS, MATERIAL_PENETRATION, NO_HIT
-from .meshes import Mesh, dot3, rotate
+from .meshes import Mesh, dot3, rotate, rotate_each
 from .motion import FRAME_RATE, RoadUsers, ego_motion
 from .profile import load_profile
 from .route import route
@@ -25,6 +26,7 @@ from .sensors import (IMAGE_HEIGHT, IMAGE_WIDTH, camera_rays, kitti_calibration,
                       sweep_times)
 from .shading import camera_model, develop, haze, lighting, motion_blur, radiance, sky
 from .rng import generator
+from .surface_rays import surface_rays
 from .textures import surface
 
 CHUNKS_BEHIND, CHUNKS_AHEAD = 4, 10
@@ -82,19 +84,10 @@ def _cast(scene: _Scene, origins, directions) -> _Hits:
     rays[:, 3:] = directions
     result = scene.scene.cast_rays(o3d.core.Tensor.from_numpy(rays), nthreads=scene.threads)
     t = result["t_hit"].numpy()
-    miss = ~np.isfinite(t)
-    prim = result["primitive_ids"].numpy().astype(np.int64)
-    prim[miss] = len(scene.attributes) - 1
-    attributes = np.take(scene.attributes, prim, axis=0)
-    normal = result["primitive_normals"].numpy()
-    bary = result["primitive_uvs"].numpy()
-    material = attributes[:, 5].astype(np.uint8)
-    material[miss] = NO_HIT
-    corners = attributes[:, 6:]
-    uv = (corners[:, 0:2] + bary[:, :1] * (corners[:, 2:4] - corners[:, 0:2])
-          + bary[:, 1:] * (corners[:, 4:6] - corners[:, 0:2]))
-    normal = np.where((np.einsum("ij,ij->i", normal, directions) > 0)[:, None], -normal, normal)
-    return _Hits(t, normal, material, uv, attributes[:, :3], attributes[:, 3:5])
+    normal, material, uv, colour, param = hit_attributes(
+        t, result["primitive_ids"].numpy(), result["primitive_normals"].numpy(), result["primitive_uvs"].numpy(),
+        np.ascontiguousarray(directions), scene.attributes, NO_HIT)
+    return _Hits(t, normal, material, uv, colour, param)
 
 
 class SyntheticDrive:
@@ -187,9 +180,8 @@ class SyntheticDrive:
         times = sweep_times(self.horizontal_resolution_deg)
         poses = self.route.bend_poses(self.ego.poses(t + times), origin_x).astype(np.float32)
         columns = len(times)
-        dirs = lidar_dirs.reshape(-1, columns, 3)
-        world = np.einsum("cij,rcj->rci", poses[:, :3, :3], dirs).reshape(-1, 3)
-        origins = np.broadcast_to(poses[None, :, :3, 3], dirs.shape).reshape(-1, 3)
+        world = rotate_each(lidar_dirs, np.ascontiguousarray(poses[:, :3, :3]), np.arange(len(lidar_dirs)) % columns)
+        origins = np.broadcast_to(poses[None, :, :3, 3], (len(lidar_dirs) // columns, columns, 3)).reshape(-1, 3)
         return origins, world
 
     def _tick(self, key, since):
@@ -240,8 +232,7 @@ class SyntheticDrive:
         poses = self.route.bend_poses(np.stack([a.pose for a in actors]), origin_x)
         mesh = Mesh.concat(meshes)
         owner = np.repeat(np.arange(len(actors)), [len(m.vertices) for m in meshes])
-        rotation = poses[:, :3, :3].astype(np.float32)[owner]
-        mesh.vertices = (np.einsum("nij,nj->ni", rotation, mesh.vertices)
+        mesh.vertices = (rotate_each(mesh.vertices, poses[:, :3, :3].astype(np.float32), owner)
                          + poses[:, :3, 3].astype(np.float32)[owner])
         return mesh
 
@@ -275,7 +266,7 @@ class SyntheticDrive:
         sky_light = np.ones(len(position), np.float32)
         facing = np.flatnonzero(dot3(normal, self.light.sun_direction) > 0)
         if self.light.overcast < 1 and len(facing):
-            sun[facing] = ~self._occluded(scene, position[facing], normal[facing], self.light.sun_direction)
+            sun[facing] = ~self._occluded(scene, position, normal, facing, self.light.sun_direction)
         # sky cover varies slowly: test it on every second pixel of every second row, spread to 2×2 blocks
         upward = (normal[:, 2] > 0.7).reshape(IMAGE_HEIGHT, IMAGE_WIDTH)
         sampled = np.zeros_like(upward)
@@ -283,17 +274,15 @@ class SyntheticDrive:
         up = np.flatnonzero(sampled)
         if len(up):
             covered = np.zeros_like(upward)
-            covered.ravel()[up] = self._occluded(scene, position[up], normal[up], np.array([0, 0, 1], np.float32),
+            covered.ravel()[up] = self._occluded(scene, position, normal, up, np.array([0, 0, 1], np.float32),
                                                  AMBIENT_REACH)
             blocks = np.repeat(np.repeat(covered[::2, ::2], 2, axis=0), 2, axis=1)[:IMAGE_HEIGHT, :IMAGE_WIDTH]
             sky_light[(blocks & upward).ravel()] = AMBIENT_UNDER
         return sun, sky_light
 
-    def _occluded(self, scene, position, normal, direction, reach=np.inf):
-        """Whether rays from just above the surfaces towards `direction` hit something within `reach`."""
-        rays = np.empty((len(position), 6), np.float32)
-        rays[:, :3] = position + normal * np.float32(SHADOW_BIAS)
-        rays[:, 3:] = direction
+    def _occluded(self, scene, position, normal, index, direction, reach=np.inf):
+        """Whether rays from just above the surfaces of hits `index` towards `direction` hit something within `reach`."""
+        rays = surface_rays(position, normal, index, direction, np.float32(SHADOW_BIAS))
         clock = perf_counter()
         blocked = scene.scene.test_occlusions(o3d.core.Tensor.from_numpy(rays), tfar=reach,
                                               nthreads=scene.threads).numpy()
