@@ -107,10 +107,14 @@ def _iterate(lab, seeds, seeds_x, seeds_y, labels, step, xywt, iterations):
         _move_seeds(planes, labels, seeds, seeds_x, seeds_y)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _assign(planes, seeds, seeds_x, seeds_y, labels, distance, step, xywt):
     """SLICGrowInvoker for every seed in order: pixels within ±step of a seed take it when it is strictly
-    nearer than the nearest so far (colour distance² + spatial distance² / xywt, float32)."""
+    nearer than the nearest so far (colour distance² + spatial distance² / xywt, float32).
+
+    Each row of a seed's window is a loop over unsigned offsets into row slices, its store a select, and
+    the division by xywt > 0 needs no zero check (error_model="numpy"), so LLVM vectorises it across
+    pixels; every pixel's arithmetic is the same, so are its bits."""
     height, width = labels.shape
     for n in range(len(seeds_x)):
         sx, sy = seeds_x[n], seeds_y[n]
@@ -120,16 +124,18 @@ def _assign(planes, seeds, seeds_x, seeds_y, labels, distance, step, xywt):
         for y in range(y1, y2):
             dy = F32(y) - sy
             dy2 = dy * dy
-            for x in range(x1, x2):
-                d0, d1, d2 = planes[0, y, x] - s0, planes[1, y, x] - s1, planes[2, y, x] - s2
+            p0, p1, p2 = planes[0, y, x1:x2], planes[1, y, x1:x2], planes[2, y, x1:x2]
+            nearest, label = distance[y, x1:x2], labels[y, x1:x2]
+            for i in range(np.uint64(max(0, x2 - x1))):
+                d0, d1, d2 = p0[i] - s0, p1[i] - s1, p2[i] - s2
                 dist = d0 * d0
                 dist += d1 * d1
                 dist += d2 * d2
-                dx = F32(x) - sx
+                dx = F32(x1 + np.int64(i)) - sx
                 dist += (dx * dx + dy2) / xywt
-                if dist < distance[y, x]:
-                    distance[y, x] = dist
-                    labels[y, x] = n
+                nearer = dist < nearest[i]
+                nearest[i] = dist if nearer else nearest[i]
+                label[i] = n if nearer else label[i]
 
 
 @numba.njit(cache=True, nogil=True)
