@@ -7,9 +7,10 @@ import pytest
 from scipy.spatial.distance import pdist, squareform
 
 from cqp_env.core.classes import N_CLASSES, PEDESTRIAN, UNLABELLED, VEHICLE
+from cqp_env.perception.bhattacharyya import row_bhattacharyya
 from cqp_env.perception.features import FEATURE_LAYOUT, N_BINS, N_FEATURES, superpixel_features
 from cqp_env.perception.fcn import ForegroundFCN, TorchvisionFCN, channel_argmax, superpixel_vote
-from cqp_env.perception.graph import bhattacharyya, build_graph, dissimilarity, neighbour_edges, neighbour_threshold
+from cqp_env.perception.graph import build_graph, dissimilarity, neighbour_edges, neighbour_threshold
 from cqp_env.perception.plda import PLDA
 from cqp_env.perception.superpixels import (slic_superpixels, superpixel_centroids, superpixel_majority,
                                             superpixel_quality, superpixel_sizes)
@@ -269,11 +270,13 @@ def test_neighbour_threshold_on_a_jittered_grid():
 def test_bhattacharyya_identical_disjoint_and_opencv():
     rng = np.random.default_rng(2)
     a, b = rng.random(150), rng.random(150)
-    assert bhattacharyya(a, a) == pytest.approx(0.0, abs=1e-7)
     disjoint = np.r_[np.ones(75), np.zeros(75)]
-    assert bhattacharyya(disjoint, disjoint[::-1]) == pytest.approx(1.0)
+    identical, apart, pair = row_bhattacharyya(np.stack([a, b, disjoint, disjoint[::-1]]), np.array([0, 2, 0]),
+                                               np.array([0, 3, 1]))
+    assert identical == pytest.approx(0.0, abs=1e-7)
+    assert apart == pytest.approx(1.0)
     reference = cv2.compareHist(a.astype(np.float32), b.astype(np.float32), cv2.HISTCMP_BHATTACHARYYA)
-    assert bhattacharyya(a, b) == pytest.approx(reference, abs=1e-5)
+    assert pair == pytest.approx(reference, abs=1e-5)
 
 
 def test_dissimilarity_hand_example():

@@ -12,8 +12,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from cqp_env.perception.features import FEATURE_LAYOUT
-# the compiled pixel sums (numba) are imported inside hsv_cone_means: numba takes a second to load and
-# `cqp-env --help` must not pay for it
+# the compiled loops (numba: pixel sums, Bhattacharyya distances) are imported inside the functions that use them:
+# numba takes a second to load and `cqp-env --help` must not pay for it
 
 HSV_CONE_DIAMETER = np.sqrt(5.0)  # θ_c: from (1, 0, 1) to (−1, 0, 0) in the (s cos h, s sin h, v) cone
 HUE_COS, HUE_SIN = np.cos(np.arange(256) * (np.pi / 90.0)), np.sin(np.arange(256) * (np.pi / 90.0))  # 8-bit hue = degrees / 2
@@ -45,16 +45,6 @@ def neighbour_edges(centroids, zeta):
     return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
 
 
-def bhattacharyya(a, b):
-    """D_B of Eq. 3.4 row-wise for histograms a, b (…×N_B): 0 for identical, 1 for disjoint; empty rows give 1."""
-    a = np.asarray(a, dtype=np.float64)
-    b = np.asarray(b, dtype=np.float64)
-    norm = np.sqrt(a.sum(-1) * b.sum(-1))
-    overlap = np.sqrt(a * b).sum(-1)
-    coefficient = np.divide(overlap, norm, out=np.zeros_like(overlap), where=norm > 0)
-    return np.sqrt(np.clip(1.0 - coefficient, 0.0, 1.0))
-
-
 def hsv_cone_means(image, superpixels, m, size):
     """Mean (s cos h, s sin h, v) of each superpixel, m×3 with s, v in [0, 1] (the sums in raster order, as
     np.bincount takes them, in one compiled pass)."""
@@ -66,10 +56,12 @@ def hsv_cone_means(image, superpixels, m, size):
 
 def dissimilarity(edges, mean_colour, centroids, histograms, diagonal):
     """dis(i, j) of Eq. 3.3 for every edge, clipped to [0, 1]: mean of the three normalised distances."""
+    from cqp_env.perception.bhattacharyya import row_bhattacharyya
+
     i, j = edges[:, 0], edges[:, 1]
     colour = np.linalg.norm(mean_colour[i] - mean_colour[j], axis=1) / HSV_CONE_DIAMETER
     location = np.linalg.norm(centroids[i] - centroids[j], axis=1) / diagonal
-    texture = bhattacharyya(histograms[i], histograms[j])
+    texture = row_bhattacharyya(histograms, i, j)
     return np.clip((colour + location + texture) / 3.0, 0.0, 1.0)
 
 
