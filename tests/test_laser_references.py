@@ -117,6 +117,21 @@ def test_no_return_votes_sky_only_between_the_horizon_and_the_top_ring():
     assert not sky_view(rays, straddling, 360, np.array([0.0, 0, 1]), 2.0)[top_row]
 
 
+
+def test_sky_view_is_the_bincount_one_on_a_kitti_camera():
+    """sky_view as it was: the inside pixels counted by a weighted np.bincount against the sizes (superpixel 7
+    has no pixel: in view, as there)."""
+    shape = (120, 300)
+    rays = pixel_rays(_camera(700.0, 150.0, 20.0), shape)
+    superpixels = np.random.default_rng(4).integers(0, 40, (12, 30)).repeat(10, 0).repeat(10, 1).astype(np.int32)
+    superpixels[superpixels == 7] = 8
+    for normal in (np.array([0.0, 0, 1]), np.array([-np.sin(0.05), 0, np.cos(0.05)])):
+        inside = (rays[..., 2] <= np.sin(np.radians(2.0))) & (rays @ normal >= 0)
+        sizes = np.bincount(superpixels.ravel(), minlength=40)
+        expected = np.bincount(superpixels.ravel(), weights=inside.ravel(), minlength=40) == sizes
+        assert 0 < expected.sum() < 40
+        np.testing.assert_array_equal(sky_view(rays, superpixels, 40, normal, 2.0), expected)
+
 # ----------------------------------------------------------------------------------------------- the rules
 def _stats(rows):
     """laser_stats with the given columns per superpixel (others NaN)."""

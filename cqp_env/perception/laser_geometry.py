@@ -18,6 +18,8 @@ from scipy.spatial import cKDTree
 
 from cqp_env.core.problem import LASER_STATS
 from cqp_env.perception.association import majority_cluster
+# the compiled covariances (numba) are imported inside local_shape: numba takes a second to load and `cqp-env
+# --help` must not pay for it
 
 COLUMN = {name: c for c, name in enumerate(LASER_STATS)}
 
@@ -34,17 +36,16 @@ def eigen_shape(covariance: np.ndarray) -> np.ndarray:
 
 def local_shape(xyz: np.ndarray, neighbours: int = 10, radius: float = 0.5, min_neighbours: int = 5) -> np.ndarray:
     """N×4 eigen_shape of each point's `neighbours` nearest points (itself included) within `radius` metres;
-    NaN for a point with fewer than `min_neighbours` there."""
+    NaN for a point with fewer than `min_neighbours` there (the covariances in one compiled pass,
+    cqp_env.perception.neighbour_covariance)."""
+    from cqp_env.perception.neighbour_covariance import neighbour_covariances
+
     xyz = np.asarray(xyz, dtype=np.float64)[:, :3]
     if len(xyz) == 0:
         return np.zeros((0, 4))
     distance, index = cKDTree(xyz).query(xyz, k=min(neighbours, len(xyz)), distance_upper_bound=radius)
-    distance, index = distance.reshape(len(xyz), -1), index.reshape(len(xyz), -1)
-    found = np.isfinite(distance)
-    count = found.sum(1)
-    near = np.vstack([xyz, np.zeros((1, 3))])[index] * found[..., None]  # index len(xyz) = none found
-    centred = (near - (near.sum(1) / count[:, None])[:, None]) * found[..., None]
-    shape = eigen_shape(np.einsum("nki,nkj->nij", centred, centred) / count[:, None, None])
+    covariance, count = neighbour_covariances(xyz, distance.reshape(len(xyz), -1), index.reshape(len(xyz), -1))
+    shape = eigen_shape(covariance)
     shape[count < min_neighbours] = np.nan
     return shape
 
@@ -86,8 +87,9 @@ def sky_view(rays: np.ndarray, superpixels: np.ndarray, m: int, normal: np.ndarr
     """m bool: every pixel of the superpixel looks along a ray at most `top_deg` above the sensor's horizontal
     (below the top laser ring) that does not come down to the ground plane of unit normal `normal`."""
     inside = (rays[..., 2] <= np.sin(np.radians(top_deg))) & (rays @ np.asarray(normal) >= 0)
-    sizes = np.bincount(superpixels.ravel(), minlength=m)
-    return np.bincount(superpixels.ravel(), weights=inside.ravel(), minlength=m) == sizes
+    view = np.ones(m, bool)
+    view[superpixels[~inside]] = False  # a superpixel with one pixel outside has no sky view
+    return view
 
 
 def superpixel_laser_stats(superpixels: np.ndarray, m: int, row: np.ndarray, col: np.ndarray, xyz: np.ndarray,
