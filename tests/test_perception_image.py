@@ -9,7 +9,7 @@ from scipy.spatial.distance import pdist, squareform
 from cqp_env.core.classes import N_CLASSES, PEDESTRIAN, UNLABELLED, VEHICLE
 from cqp_env.perception.bhattacharyya import row_bhattacharyya
 from cqp_env.perception.features import FEATURE_LAYOUT, N_BINS, N_FEATURES, superpixel_features
-from cqp_env.perception.fcn import ForegroundFCN, TorchvisionFCN, channel_argmax, superpixel_vote
+from cqp_env.perception.fcn import OUTPUT_CLASSES, ForegroundFCN, TorchvisionFCN, channel_argmax, superpixel_vote
 from cqp_env.perception.graph import build_graph, dissimilarity, neighbour_edges, neighbour_threshold
 from cqp_env.perception.plda import PLDA
 from cqp_env.perception.superpixels import (slic_superpixels, superpixel_centroids, superpixel_majority,
@@ -408,6 +408,28 @@ def test_superpixel_vote_hand_example():
     assert superpixel_vote(foreground, superpixels, m).tolist() == [VEHICLE, -1]
     assert superpixel_vote(foreground, superpixels, m, min_share=0.8).tolist() == [-1, -1]
 
+
+
+def test_superpixel_vote_is_the_int64_lookup_one():
+    """superpixel_vote as it was: the map widened to int64, shifted and looked up (int8 and int64 maps, random
+    superpixels), and values that are no class refused whatever their integer type."""
+    rng = np.random.default_rng(5)
+    superpixels = rng.integers(0, 30, (12, 20)).repeat(4, 0).repeat(4, 1).astype(np.int32)
+    lookup = np.full(int(OUTPUT_CLASSES.max()) + 2, -1, np.int64)
+    lookup[OUTPUT_CLASSES.astype(np.int64) + 1] = np.arange(len(OUTPUT_CLASSES))
+    for dtype in (np.int8, np.int64):
+        foreground = rng.choice(OUTPUT_CLASSES, superpixels.shape, p=[0.5, 0.2, 0.3]).astype(dtype)
+        foreground[superpixels < 5] = VEHICLE
+        majority, share = superpixel_majority(lookup[foreground.astype(np.int64) + 1], superpixels, 30, 3)
+        expected = OUTPUT_CLASSES[np.maximum(majority, 0)].astype(np.int64)
+        expected[share < 0.5] = -1
+        assert (expected >= 0).any()
+        np.testing.assert_array_equal(superpixel_vote(foreground, superpixels, 30), expected)
+    for bad, dtype in ((1, np.int8), (-128, np.int8), (261, np.int64), (-255, np.int64), (2**40, np.int64)):
+        foreground = np.full(superpixels.shape, -1, dtype)
+        foreground[3, 4] = bad
+        with pytest.raises(ValueError, match=rf"−1, 0 or 5, got \[{bad}\]"):
+            superpixel_vote(foreground, superpixels, 30)
 
 def test_torchvision_fcn_loader(tmp_path):
     pytest.importorskip("torchvision", reason="torchvision is not installed; the FCN-ResNet50 loader is optional")

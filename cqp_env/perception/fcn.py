@@ -25,6 +25,8 @@ from cqp_env.core.storage import load_npz, save_npz
 # network output channel -> FrameProblem.fcn value
 OUTPUT_CLASSES = np.array([-1, PEDESTRIAN, VEHICLE], dtype=np.int8)
 N_OUTPUTS = len(OUTPUT_CLASSES)
+CHANNEL_OF_BYTE = np.full(256, -1, np.int8)  # an int8 class's byte -> its output channel, −1 for no class
+CHANNEL_OF_BYTE[OUTPUT_CLASSES.view(np.uint8)] = np.arange(N_OUTPUTS)
 # Pascal VOC class ids of torchvision's segmentation models
 VOC_PEDESTRIAN = (2, 14, 15)  # bicycle, motorbike, person
 VOC_VEHICLE = (6, 7, 19)  # bus, car, train
@@ -219,12 +221,10 @@ def superpixel_vote(foreground, superpixels, m, min_share=0.5):
     foreground = np.asarray(foreground)
     if foreground.shape != superpixels.shape:
         raise ValueError(f"foreground map must have the superpixel map's shape {superpixels.shape}, got {foreground.shape}")
-    lookup = np.full(int(OUTPUT_CLASSES.max()) + 2, -1, np.int64)  # class + 1 -> output channel, −1 invalid
-    lookup[OUTPUT_CLASSES.astype(np.int64) + 1] = np.arange(N_OUTPUTS)
-    shifted = foreground.astype(np.int64) + 1
-    in_range = (shifted >= 0) & (shifted < len(lookup))
-    index = lookup[np.where(in_range, shifted, 0)]
-    invalid = ~in_range | (index < 0)
+    # the map as int8 (values beyond it clipped to −128 or 127, neither a class), its bytes looked up
+    codes = foreground if foreground.dtype == np.int8 else np.clip(foreground, -128, 127).astype(np.int8)
+    index = CHANNEL_OF_BYTE[codes.view(np.uint8)]
+    invalid = index < 0
     if invalid.any():
         raise ValueError(f"foreground map must hold −1, 0 or 5, got {np.unique(foreground[invalid])[:5].tolist()}")
     majority, share = superpixel_majority(index, superpixels, m, N_OUTPUTS)
