@@ -135,7 +135,8 @@ def test_the_checks_see_a_planted_back_edge_and_cycle():
 HEAVY = ("torch", "torchvision", "matplotlib", "optuna", "ray", "open3d", "sklearn", "scipy.stats", "numba")
 HEAVY_MODULES = {"cqp_env.perception.fcn": "torch", "cqp_env.perception.training": "torch",
                  "cqp_env.perception.slic_kernel": "numba", "cqp_env.perception.pixel_sums": "numba",
-                 "cqp_env.perception.radius_graph": "numba",
+                 "cqp_env.perception.radius_graph": "numba", "cqp_env.perception.bhattacharyya": "numba",
+                 "cqp_env.perception.neighbour_covariance": "numba",
                  "cqp_env.sources.synthetic": "open3d", "cqp_env.sources.synthetic.writer": "open3d",
                  "cqp_env.sources.synthetic.overlays": "open3d"}
 
