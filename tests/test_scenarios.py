@@ -106,6 +106,15 @@ def test_not_yaml_empty_and_missing_file(tmp_path):
         load_scenario(tmp_path / "absent.yaml")
     with pytest.raises(ScenarioError, match="<scenario mapping>: <top>: missing required key 'segments'"):
         load_scenario({"name": "x"})
+    with pytest.raises(ScenarioError, match="a folder, not a scenario file"):
+        load_scenario(tmp_path)
+
+
+def test_a_shipped_name_finds_its_scenario_beside_a_folder_of_that_name(tmp_path, monkeypatch):
+    """`cqp-env contest drive_0093 --out drive_0093`, run again from the same folder, still reads the shipped file."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "drive_0093").mkdir()
+    assert load_scenario("drive_0093").name == "drive_0093"
 
 
 def test_python_tags_are_refused(tmp_path):

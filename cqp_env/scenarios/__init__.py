@@ -75,15 +75,19 @@ def load_scenario(source) -> Scenario:
 
 
 def scenario_path(source) -> Path:
-    """The file a scenario argument names: the path itself when it exists, else the shipped scenario of that
-    name; neither is a ScenarioError with the closest file or shipped name (a mistyped name or suffix)."""
+    """The file a scenario argument names: the path itself when it is a file, else the shipped scenario of that
+    name (also when a folder of that name is here, e.g. a contest's --out); neither is a ScenarioError with the
+    closest file or shipped name (a mistyped name or suffix)."""
     path = Path(source).expanduser()
     shipped = SHIPPED_DIR / f"{path.name.removesuffix('.yaml')}.yaml"
-    if path.exists():
+    if path.exists() and not path.is_dir():
         return path
     if path.parent == Path(".") and shipped.is_file():
         return shipped
     names = shipped_names()
+    if path.is_dir():
+        raise ScenarioError(f"{source}: a folder, not a scenario file; shipped scenarios (by name, from any folder): "
+                            f"{', '.join(names)}")
     nearby = sorted(p.name for p in path.parent.glob("*.y*ml")) if path.parent.is_dir() else []
     guess = learners.did_you_mean(path.name, nearby) or learners.did_you_mean(path.stem, names)
     raise ScenarioError(f"{source}: no such scenario file{guess}; shipped scenarios (by name, from any folder): "
