@@ -12,6 +12,7 @@ from cqp_env.sources.synthetic.hit_attributes import hit_attributes
 from cqp_env.sources.synthetic.irradiance import diffuse_light, hazed
 from cqp_env.sources.synthetic.materials import NO_HIT
 from cqp_env.sources.synthetic.meshes import Mesh, dot3, rotate, rotate_each
+from cqp_env.sources.synthetic.reflection import sky_reflection
 from cqp_env.sources.synthetic.sensor_response import sensor_response
 from cqp_env.sources.synthetic.sensors import camera_rays
 from cqp_env.sources.synthetic.surface_rays import surface_rays
@@ -97,6 +98,20 @@ def hazed_reference(colour, transmission, horizon):
     colour -= horizon
     colour *= transmission[:, None]
     colour += horizon
+    return colour
+
+
+def sky_reflection_reference(colour, normal, view, gloss, env_up, env_down):
+    colour = colour.copy()
+    glossy = gloss > 0
+    if np.any(glossy):
+        n, d = normal[glossy], view[glossy]
+        cos_view = np.clip(-(n * d).sum(axis=1), 0, 1)
+        fresnel = 0.04 + 0.96 * (1 - cos_view) ** 5
+        reflected = d - 2 * (n * d).sum(axis=1, keepdims=True) * n
+        env = np.where(reflected[:, 2:3] > 0, env_up, env_down)
+        weight = (gloss[glossy] * (0.1 + 0.9 * fresnel))[:, None]
+        colour[glossy] = colour[glossy] * (1 - 0.5 * weight) + weight * env
     return colour
 
 
@@ -219,3 +234,26 @@ def test_surface_rays_are_the_gathered_offsets():
     rays[:, :3] = position[index] + normal[index] * np.float32(0.03)
     rays[:, 3:] = direction
     assert same_bits(surface_rays(position, normal, index, direction, np.float32(0.03)), rays)
+
+
+def test_sky_reflection_is_the_numpy_form(camera_cast):
+    rng = np.random.default_rng(7)
+    n = 60_000
+    normal, view = random_vectors(rng, n), random_vectors(rng, n)
+    normal[:2000] = np.cross(view[:2000], rng.normal(size=(2000, 3))).astype(np.float32)  # grazing: n·d ≈ ±0
+    normal[2000:2010] = np.nan
+    view[2010:2020] = -normal[2010:2020]          # head-on: n·d = −1 and beyond
+    gloss = np.where(rng.random(n) < 0.4, rng.random(n), 0).astype(np.float32)
+    gloss[:3] = [-0.0, 0.0, np.float32(1e-30)]
+    colour = rng.exponential(0.5, (n, 3)).astype(np.float32)
+    env_up, env_down = np.array([0.5, 0.6, 0.8], np.float32), np.array([0.2, 0.21, 0.23], np.float32)
+    expected = sky_reflection_reference(colour, normal, view, gloss, env_up, env_down)
+    assert same_bits(sky_reflection(colour.copy(), normal, view, gloss, env_up, env_down), expected)
+    assert same_bits(sky_reflection(colour.copy(), normal, view, np.zeros(n, np.float32), env_up, env_down), colour)
+    scene, directions, raw = camera_cast  # the normals and directions of a rendered frame
+    normal = hit_attributes(raw["t_hit"], raw["primitive_ids"], raw["primitive_normals"], raw["primitive_uvs"],
+                            directions, scene.attributes, NO_HIT)[0]
+    gloss = np.where(rng.random(len(normal)) < 0.3, np.float32(0.45), np.float32(0)).astype(np.float32)
+    colour = rng.random((len(normal), 3)).astype(np.float32)
+    assert same_bits(sky_reflection(colour.copy(), normal, directions, gloss, env_up, env_down),
+                     sky_reflection_reference(colour, normal, directions, gloss, env_up, env_down))

@@ -12,6 +12,7 @@ from .irradiance import diffuse_light, hazed
 from .meshes import dot3, rotate
 from .profile import Profile
 from .sensors import camera_rays
+from .reflection import sky_reflection
 from .rng import generator
 from .sensor_response import sensor_response
 from .textures import noise
@@ -102,16 +103,8 @@ def radiance(albedo, normal, view, sun, sky_light, gloss, light: Light):
     reflection on glossy surfaces weighted by Schlick's Fresnel term."""
     colour = diffuse_light(albedo, normal, sun, sky_light, light.sun_direction, light.sun_rgb, light.ambient_rgb,
                            ground_bounce(light))
-    glossy = gloss > 0
-    if np.any(glossy):
-        n, d = normal[glossy], view[glossy]
-        cos_view = np.clip(-(n * d).sum(axis=1), 0, 1)
-        fresnel = 0.04 + 0.96 * (1 - cos_view) ** 5
-        reflected = d - 2 * (n * d).sum(axis=1, keepdims=True) * n
-        env = np.where(reflected[:, 2:3] > 0, light.horizon_rgb * 0.5 + light.zenith_rgb * 0.5, light.horizon_rgb * 0.25)
-        weight = (gloss[glossy] * (0.1 + 0.9 * fresnel))[:, None]
-        colour[glossy] = colour[glossy] * (1 - 0.5 * weight) + weight * env
-    return colour
+    return sky_reflection(colour, normal, view, gloss, light.horizon_rgb * 0.5 + light.zenith_rgb * 0.5,
+                          light.horizon_rgb * 0.25)
 
 
 GROUND_ALBEDO = 0.2  # street surfaces (asphalt, paving): what they reflect lights what faces downwards
