@@ -10,13 +10,16 @@ import pytest
 from cqp_env.sources.synthetic import SyntheticDrive
 from cqp_env.sources.synthetic.hit_attributes import hit_attributes
 from cqp_env.sources.synthetic.irradiance import diffuse_light, hazed
-from cqp_env.sources.synthetic.materials import NO_HIT
+from cqp_env.sources.synthetic import textures
+from cqp_env.sources.synthetic.materials import (MATERIAL_GLASS, MATERIAL_GLOSS, MATERIAL_ID, MATERIAL_REFLECTANCE,
+                                                 NO_HIT)
 from cqp_env.sources.synthetic.meshes import Mesh, dot3, rotate, rotate_each
 from cqp_env.sources.synthetic.reflection import sky_reflection
 from cqp_env.sources.synthetic.sensor_response import sensor_response
 from cqp_env.sources.synthetic.sensors import camera_rays
 from cqp_env.sources.synthetic.surface_rays import surface_rays
-from cqp_env.sources.synthetic.textures import TILE, _noise_tile, noise
+from cqp_env.sources.synthetic.textures import (STREET_MATERIALS, TILE, WET_DARKENING, WET_ECHO, WET_GLOSS,
+                                                _noise_tile, facade_windows, lane_marking, noise, surface)
 from cqp_env.sources.synthetic.world import _attributes, _scene
 
 
@@ -80,6 +83,114 @@ def noise_reference(u, v, cell):
     top = tile[j0, i0] * (1 - ax) + tile[j0, i1] * ax
     bottom = tile[j1, i0] * (1 - ax) + tile[j1, i1] * ax
     return top * (1 - ay) + bottom * ay
+
+
+# textures.surface as numpy computed it; without `detail`, its leaf clusters, weathering and repairs as ones
+def _hash(i, j):
+    h = (i.astype(np.int64) * 73856093) ^ (j.astype(np.int64) * 19349663)
+    return ((h * 2654435761) & 0xFFFF).astype(np.float32) / 65536.0
+
+
+def leaf_clusters(u, v, cell):
+    n = noise_reference(u + 41.0, v + 7.0, cell) * 0.6 + noise_reference(u + 3.0, v + 59.0, cell * 0.45) * 0.4
+    return 0.2 + 1.4 * np.clip((n - 0.25) * 2.0, 0.0, 1.0)
+
+
+def weathering(u, v):
+    streaks = noise_reference(u / 0.35, v / 4.0, 1.0)              # long vertical streaks
+    patches = noise_reference(u + 13.0, v + 29.0, 0.9)
+    return 0.6 + 0.4 * streaks + 0.3 * np.clip((patches - 0.3) * 2.0, 0.0, 1.0)
+
+
+def repairs(u, v):
+    patch = noise_reference(u + 71.0, v + 23.0, 1.3)
+    stain = noise_reference(u + 5.0, v + 97.0, 0.4)
+    return np.where(patch > 0.62, 0.78, 1.0) * (0.92 + 0.2 * stain)
+
+
+def _ones(u, v, *cell):
+    return np.ones_like(u)
+
+
+def surface_reference(material, uv, colour, param, with_albedo=True, wetness=0.0, detail=True):
+    reflectance = MATERIAL_REFLECTANCE[material]
+    glass = MATERIAL_GLASS[material]
+    gloss = MATERIAL_GLOSS[material]
+    albedo = colour.astype(np.float32, copy=True) if with_albedo else None
+    u, v = uv[:, 0], uv[:, 1]
+    order = np.argsort(material, kind="stable")  # radix sort of uint8: hits grouped by material
+    bounds = np.searchsorted(material[order], np.arange(len(MATERIAL_ID) + 1))
+
+    def where(name):
+        m = MATERIAL_ID[name]
+        return order[bounds[m]:bounds[m + 1]]
+
+    idx = where("road")
+    if len(idx):
+        road_uv, road_param = uv[idx], param[idx]
+        paint = lane_marking(road_uv, road_param)
+        reflectance[idx[paint]] = 0.75
+        if with_albedo:
+            ru, rv = road_uv[:, 0], road_uv[:, 1]
+            fine = noise_reference(ru, rv, 0.055)
+            coarse = noise_reference(ru + 31.0, rv, 1.76)
+            width = np.maximum(road_param[:, 0], 1.0)
+            track = 1.0 - 0.08 * np.exp(-((np.mod(rv, width) - 0.25 * width) ** 2) / 0.1)  # worn wheel tracks
+            local = colour[idx] * ((0.75 + 0.35 * fine) * (0.85 + 0.3 * coarse) * track * (repairs if detail else _ones)(ru, rv))[:, None]
+            local[paint] = (0.75 + 0.1 * fine[paint])[:, None] * np.array([0.95, 0.95, 0.92], np.float32)
+            albedo[idx] = local
+    for name, tile in (("sidewalk", 0.35), ("plaza", 0.6)):
+        idx = where(name)
+        if len(idx) and with_albedo:
+            cu, cv = np.floor(u[idx] / tile), np.floor(v[idx] / tile)
+            fu, fv = u[idx] / tile - cu, v[idx] / tile - cv
+            joint = (fu < 0.05) | (fv < 0.05)
+            shade = ((0.88 + 0.2 * _hash(cu, cv)) * (0.85 + 0.3 * noise_reference(u[idx], v[idx], 0.11)) * np.where(joint, 0.72, 1.0)
+                     * (repairs if detail else _ones)(u[idx], v[idx]))
+            albedo[idx] *= shade[:, None]
+    for name, cell, contrast, clusters in (("grass", 0.11, 0.9, 0.5), ("foliage", 0.09, 1.2, 0.32),
+                                           ("hedge", 0.07, 1.0, 0.25)):
+        idx = where(name)
+        if len(idx) and with_albedo:
+            n1 = noise_reference(u[idx], v[idx], cell)
+            n2 = noise_reference(u[idx] + 17.0, v[idx] + 5.0, cell * 12)
+            shade = (1 - contrast / 2) + contrast * n1
+            albedo[idx] *= (shade * (leaf_clusters if detail else _ones)(u[idx], v[idx], clusters))[:, None] * (0.8 + 0.4 * n2[:, None])
+            albedo[idx, 0] *= 0.8 + 0.5 * n2       # yellowish and dark-green patches
+    idx = where("facade")
+    if len(idx):
+        facade_uv, facade_param = uv[idx], param[idx]
+        window, frame = facade_windows(facade_uv, facade_param)
+        reflectance[idx[window]] = 0.05
+        glass[idx[window]] = True
+        gloss[idx[window]] = 0.45
+        if with_albedo:
+            fu, fv = facade_uv[:, 0], facade_uv[:, 1]
+            fh = np.maximum(facade_param[:, 0], 1.0)
+            cornice = np.mod(fv, fh) < 0.12
+            local = colour[idx] * ((0.9 + 0.15 * noise_reference(fu, fv, 0.22)) * np.where(cornice, 0.82, 1.0)
+                                   * (weathering if detail else _ones)(fu, fv))[:, None]
+            spacing = np.maximum(facade_param[window, 1], 1.0)
+            lit = _hash(np.floor((fu[window] + 500.0) / spacing), np.floor(fv[window] / fh[window]))
+            local[window] = (0.04 + 0.12 * lit ** 2)[:, None] * np.array([0.9, 1.0, 1.1], np.float32)
+            local[frame] = 0.7
+            albedo[idx] = local
+    for name, cu_, cv_, amount in (("trunk", 0.02, 0.4, 0.5), ("roof", 0.3, 0.05, 0.3), ("kerb", 0.11, 0.11, 0.3),
+                                   ("cloth", 0.05, 0.05, 0.2), ("metal", 0.1, 0.1, 0.2), ("clutter", 0.1, 0.1, 0.3)):
+        idx = where(name)
+        if len(idx) and with_albedo:
+            shade = (1 - amount / 2) + amount * noise_reference(u[idx] / cu_ * 0.1, v[idx] / cv_ * 0.1, 0.1)
+            albedo[idx] *= shade[:, None]
+    idx = where("paint")
+    if len(idx):  # light paints return more laser light than dark ones
+        reflectance[idx] *= 0.6 + 0.8 * colour[idx].mean(axis=1)
+    if wetness > 0:
+        idx = np.concatenate([where(name) for name in STREET_MATERIALS])
+        reflectance[idx] *= 1 - WET_ECHO * wetness
+        gloss[idx] = np.maximum(gloss[idx], WET_GLOSS * wetness)
+        if with_albedo:
+            albedo[idx] *= 1 - WET_DARKENING * wetness
+    return albedo, reflectance, glass, gloss
 
 
 def diffuse_light_reference(albedo, normal, sun, sky_light, sun_direction, sun_rgb, ambient_rgb, bounce):
@@ -257,3 +368,33 @@ def test_sky_reflection_is_the_numpy_form(camera_cast):
     colour = rng.random((len(normal), 3)).astype(np.float32)
     assert same_bits(sky_reflection(colour.copy(), normal, directions, gloss, env_up, env_down),
                      sky_reflection_reference(colour, normal, directions, gloss, env_up, env_down))
+
+
+def random_hits(rng, n):
+    """(material, uv, colour, param) of n random hits of every material, with uvs on tile, dash and window edges,
+    in a strided uv view."""
+    material = rng.integers(0, NO_HIT + 1, n).astype(np.uint8)
+    wide = rng.uniform(-300, 300, (n, 4)).astype(np.float32)
+    wide[:500, 0] = np.float32(0.35) * rng.integers(-50, 50, 500)            # paving joints
+    wide[500:1000, 0] = np.float32(9.0) * rng.integers(-20, 20, 500) + 3.0   # lane dashes' ends
+    wide[1000:1100, :] = 0.0
+    wide[1100:1200, :] = -0.0
+    uv = wide[:, ::2]
+    colour = rng.random((n, 3)).astype(np.float32)
+    param = np.stack([rng.choice([0.0, 0.5, 1.0, 2.8, 3.5], n), rng.choice([0.0, 0.5, 1.0, 2.0, 3.3], n)],
+                     axis=1).astype(np.float32)
+    return material, uv, colour, param
+
+
+@pytest.mark.parametrize("detail", [True, False])
+def test_surface_is_the_numpy_form(camera_cast, monkeypatch, detail):
+    monkeypatch.setattr(textures, "DETAIL", detail)
+    scene, directions, raw = camera_cast
+    _, material, uv, colour, param = hit_attributes(raw["t_hit"], raw["primitive_ids"], raw["primitive_normals"],
+                                                    raw["primitive_uvs"], directions, scene.attributes, NO_HIT)
+    for hits in ((material, uv, colour, param), random_hits(np.random.default_rng(8), 40_000)):
+        for with_albedo, wetness in ((True, 0.0), (True, 0.7), (False, 0.4)):
+            got = surface(*hits, with_albedo=with_albedo, wetness=wetness)
+            expected = surface_reference(*hits, with_albedo=with_albedo, wetness=wetness, detail=detail)
+            for field, want in zip(("albedo", "reflectance", "glass", "gloss"), expected):
+                assert (want is None and getattr(got, field) is None) or same_bits(getattr(got, field), want), field

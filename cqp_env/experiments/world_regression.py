@@ -118,10 +118,6 @@ def _v1_tone_table():
     return ((1 - np.exp(-1.6 * x)) ** (1 / 1.5)).astype(np.float32)
 
 
-def _unchanged(u, v, *cell):
-    return np.ones_like(u)
-
-
 def _code_undone(name):
     """The mock patches that put the world's code of change `name` back to V1_COMMIT's."""
     from cqp_env.sources import synthetic
@@ -129,8 +125,7 @@ def _code_undone(name):
     scenery, shading, textures = synthetic.scenery, synthetic.shading, synthetic.textures
     return {"sun-sky": [mock.patch.multiple(shading, SUN_GAIN=1.0, CLEAR_SKY_LIGHT=1.0, OVERCAST_SKY_LIGHT=1.5)],
             "tone": [mock.patch.multiple(shading, SKY_BRIGHTNESS=1.8, EXPOSURE_SCALE=0.6, _tone_table=_v1_tone_table)],
-            "textures": [mock.patch.multiple(textures, leaf_clusters=_unchanged, weathering=_unchanged,
-                                             repairs=_unchanged),
+            "textures": [mock.patch.object(textures, "DETAIL", False),
                          mock.patch.object(scenery, "FACADE_TINTS", scenery.FACADE_TINTS[:8])],
             }.get(name, [])
 
