@@ -15,6 +15,7 @@ from cqp_env.sources.synthetic.materials import (MATERIAL_GLASS, MATERIAL_GLOSS,
                                                  NO_HIT)
 from cqp_env.sources.synthetic.meshes import Mesh, dot3, rotate, rotate_each
 from cqp_env.sources.synthetic.reflection import sky_reflection
+from cqp_env.sources.synthetic.scan_points import incidence, scan_points
 from cqp_env.sources.synthetic.sensor_response import sensor_response
 from cqp_env.sources.synthetic.sensors import camera_rays
 from cqp_env.sources.synthetic.surface_rays import surface_rays
@@ -398,3 +399,25 @@ def test_surface_is_the_numpy_form(camera_cast, monkeypatch, detail):
             expected = surface_reference(*hits, with_albedo=with_albedo, wetness=wetness, detail=detail)
             for field, want in zip(("albedo", "reflectance", "glass", "gloss"), expected):
                 assert (want is None and getattr(got, field) is None) or same_bits(getattr(got, field), want), field
+
+
+def test_incidence_and_scan_points_are_the_numpy_forms(camera_cast):
+    rng = np.random.default_rng(9)
+    n = 50_000
+    normal, directions = random_vectors(rng, n), random_vectors(rng, n)
+    normal[:100] = -0.0
+    sel = np.flatnonzero(rng.random(n) < 0.7)
+    assert same_bits(incidence(normal, directions, sel), np.abs(np.einsum("ij,ij->i", normal[sel], directions[sel])))
+    scene, camera_directions, raw = camera_cast  # the normals of a rendered frame
+    normal = hit_attributes(raw["t_hit"], raw["primitive_ids"], raw["primitive_normals"], raw["primitive_uvs"],
+                            camera_directions, scene.attributes, NO_HIT)[0]
+    hit = np.flatnonzero(np.isfinite(raw["t_hit"]))
+    assert same_bits(incidence(normal, camera_directions, hit),
+                     np.abs(np.einsum("ij,ij->i", normal[hit], camera_directions[hit])))
+    measured = rng.uniform(2, 120, len(sel)).astype(np.float32)
+    intensity = rng.uniform(-0.2, 1.2, len(sel)).astype(np.float32)
+    intensity[:12] = [-0.0, 0.0, np.nan, -1e-30, 1.0, 0.005, 0.015, 0.125, -0.004, 0.994999, 0.995, 1e-30]
+    points = np.empty((len(sel), 4), np.float32)
+    points[:, :3] = directions[sel] * measured[:, None]
+    points[:, 3] = np.round(np.clip(intensity, 0, 1), 2)
+    assert same_bits(scan_points(directions, sel, measured, intensity, np.float32(100)), points)

@@ -26,6 +26,7 @@ from .sensors import (IMAGE_HEIGHT, IMAGE_WIDTH, camera_rays, kitti_calibration,
                       sweep_times)
 from .shading import camera_model, develop, haze, lighting, motion_blur, radiance, sky
 from .rng import generator
+from .scan_points import incidence, scan_points
 from .surface_rays import surface_rays
 from .textures import surface
 
@@ -298,7 +299,7 @@ class SyntheticDrive:
         sel = np.flatnonzero(laser.in_range(hits.t, ring))
         surf = surface(hits.material[sel], hits.uv[sel], hits.colour[sel], hits.param[sel], with_albedo=False,
                        wetness=self.light.wetness)
-        cos_inc = np.abs(np.einsum("ij,ij->i", hits.normal[sel], world_dirs[sel]))
+        cos_inc = incidence(hits.normal, world_dirs, sel)
         distance = hits.t[sel]
         u = rng.random((3, len(sel)), dtype=np.float32)
         returned = laser.returns(surf.reflectance, surf.glass, cos_inc, distance, u)
@@ -309,9 +310,7 @@ class SyntheticDrive:
         measured[porous] += np.minimum(rng.exponential(depth[porous]), 3 * depth[porous]).astype(np.float32)
         intensity = (reflectance * (0.8 + 0.2 * cos_inc) * laser.beam_gain[ring[sel]]
                      + 0.03 * rng.standard_normal(len(sel), dtype=np.float32))
-        points = np.empty((len(sel), 4), np.float32)
-        points[:, :3] = velo_dirs[sel] * measured[:, None]
-        points[:, 3] = np.round(np.clip(intensity, 0, 1), 2)
+        points = scan_points(velo_dirs, sel, measured, intensity, intensity.dtype.type(100))
         return points, MATERIAL_CLASS[hits.material[sel]]
 
 
