@@ -72,9 +72,10 @@ WET_DARKENING, WET_GLOSS, WET_ECHO = 0.6, 0.5, 0.5  # of street surfaces under a
 def surface(material, uv, colour, param, with_albedo=True, wetness=0.0) -> Surface:
     """Evaluate the materials' textures at N hits (material N uint8, uv N×2, colour N×3, param N×2); a wet
     street (wetness in [0, 1]) is darker, glossy (it mirrors the sky) and echoes less laser light back."""
-    reflectance = MATERIAL_REFLECTANCE[material]
-    glass = MATERIAL_GLASS[material]
-    gloss = MATERIAL_GLOSS[material]
+    # np.take rather than fancy indexing gathers the same elements far faster
+    reflectance = np.take(MATERIAL_REFLECTANCE, material)
+    glass = np.take(MATERIAL_GLASS, material)
+    gloss = np.take(MATERIAL_GLOSS, material)
     albedo = colour.astype(np.float32, copy=True) if with_albedo else None
     order = np.argsort(material, kind="stable")  # radix sort of uint8: hits grouped by material
     bounds = np.searchsorted(material[order], np.arange(len(MATERIAL_ID) + 1))
@@ -86,7 +87,7 @@ def surface(material, uv, colour, param, with_albedo=True, wetness=0.0) -> Surfa
     tile = _noise_tile()
     idx = where("road")
     if len(idx):
-        road_uv, road_param = uv[idx], param[idx]
+        road_uv, road_param = np.take(uv, idx, axis=0), np.take(param, idx, axis=0)
         paint = lane_marking(road_uv, road_param)
         reflectance[idx[paint]] = 0.75
         if with_albedo:
@@ -105,7 +106,7 @@ def surface(material, uv, colour, param, with_albedo=True, wetness=0.0) -> Surfa
             leaves_albedo(albedo, uv, idx, cell, contrast, clusters, tile, DETAIL)
     idx = where("facade")
     if len(idx):
-        facade_uv, facade_param = uv[idx], param[idx]
+        facade_uv, facade_param = np.take(uv, idx, axis=0), np.take(param, idx, axis=0)
         window, frame = facade_windows(facade_uv, facade_param)
         reflectance[idx[window]] = 0.05
         glass[idx[window]] = True
@@ -120,7 +121,7 @@ def surface(material, uv, colour, param, with_albedo=True, wetness=0.0) -> Surfa
             grain_albedo(albedo, uv, idx, np.float32(cu_), np.float32(cv_), amount, tile)
     idx = where("paint")
     if len(idx):  # light paints return more laser light than dark ones
-        reflectance[idx] *= 0.6 + 0.8 * colour[idx].mean(axis=1)
+        reflectance[idx] *= 0.6 + 0.8 * np.take(colour, idx, axis=0).mean(axis=1)
     if wetness > 0:
         idx = np.concatenate([where(name) for name in STREET_MATERIALS])
         reflectance[idx] *= 1 - WET_ECHO * wetness

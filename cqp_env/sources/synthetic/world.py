@@ -241,7 +241,7 @@ class SyntheticDrive:
     def _render(self, scene, hits: _Hits, origin, directions, pose, index):
         """The camera image and its label image; surfaces are shaded for every pixel, then the pixels
         whose ray hit nothing get the sky."""
-        labels = MATERIAL_CLASS[hits.material].reshape(IMAGE_HEIGHT, IMAGE_WIDTH)
+        labels = np.take(MATERIAL_CLASS, hits.material).reshape(IMAGE_HEIGHT, IMAGE_WIDTH)
         miss = np.flatnonzero(~np.isfinite(hits.t))
         distance = hits.t.copy()
         distance[miss] = 0.0
@@ -250,7 +250,7 @@ class SyntheticDrive:
         sun, sky_light = self._visibility(scene, position, hits.normal)
         linear = haze(radiance(surf.albedo, hits.normal, directions, sun, sky_light, surf.gloss, self.light),
                       distance, self.light)
-        linear[miss] = sky(directions[miss], self.light, pose[:2, 3])
+        linear[miss] = sky(np.take(directions, miss, axis=0), self.light, pose[:2, 3])
         linear = linear.reshape(IMAGE_HEIGHT, IMAGE_WIDTH, 3)
         if self.camera.motion_blur:
             linear = motion_blur(linear, hits.t.reshape(IMAGE_HEIGHT, IMAGE_WIDTH), pose,
@@ -297,7 +297,8 @@ class SyntheticDrive:
         rng = generator(self.seed, "noise", index, 1)
         laser = self.laser
         sel = np.flatnonzero(laser.in_range(hits.t, ring))
-        surf = surface(hits.material[sel], hits.uv[sel], hits.colour[sel], hits.param[sel], with_albedo=False,
+        surf = surface(hits.material[sel], np.take(hits.uv, sel, axis=0), np.take(hits.colour, sel, axis=0),
+                       np.take(hits.param, sel, axis=0), with_albedo=False,
                        wetness=self.light.wetness)
         cos_inc = incidence(hits.normal, world_dirs, sel)
         distance = hits.t[sel]
@@ -305,13 +306,13 @@ class SyntheticDrive:
         returned = laser.returns(surf.reflectance, surf.glass, cos_inc, distance, u)
         sel, distance, reflectance, cos_inc = sel[returned], distance[returned], surf.reflectance[returned], cos_inc[returned]
         measured = distance + rng.standard_normal(len(sel), dtype=np.float32) * np.float32(laser.range_noise)
-        depth = MATERIAL_PENETRATION[hits.material[sel]]
+        depth = np.take(MATERIAL_PENETRATION, hits.material[sel])
         porous = np.flatnonzero(depth > 0)
         measured[porous] += np.minimum(rng.exponential(depth[porous]), 3 * depth[porous]).astype(np.float32)
         intensity = (reflectance * (0.8 + 0.2 * cos_inc) * laser.beam_gain[ring[sel]]
                      + 0.03 * rng.standard_normal(len(sel), dtype=np.float32))
         points = scan_points(velo_dirs, sel, measured, intensity, intensity.dtype.type(100))
-        return points, MATERIAL_CLASS[hits.material[sel]]
+        return points, np.take(MATERIAL_CLASS, hits.material[sel])
 
 
 def _shift(dx: float):
