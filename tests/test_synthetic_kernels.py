@@ -19,8 +19,8 @@ from cqp_env.sources.synthetic.scan_points import incidence, scan_points
 from cqp_env.sources.synthetic.sensor_response import sensor_response
 from cqp_env.sources.synthetic.sensors import camera_rays
 from cqp_env.sources.synthetic.surface_rays import surface_rays
-from cqp_env.sources.synthetic.textures import (STREET_MATERIALS, TILE, WET_DARKENING, WET_ECHO, WET_GLOSS,
-                                                _noise_tile, facade_windows, lane_marking, noise, surface)
+from cqp_env.sources.synthetic.textures import (STREET_MATERIALS, TILE, _noise_tile, facade_windows, lane_marking,
+                                                noise, surface, wet_street)
 from cqp_env.sources.synthetic.world import _attributes, _scene
 
 
@@ -186,11 +186,7 @@ def surface_reference(material, uv, colour, param, with_albedo=True, wetness=0.0
     if len(idx):  # light paints return more laser light than dark ones
         reflectance[idx] *= 0.6 + 0.8 * colour[idx].mean(axis=1)
     if wetness > 0:
-        idx = np.concatenate([where(name) for name in STREET_MATERIALS])
-        reflectance[idx] *= 1 - WET_ECHO * wetness
-        gloss[idx] = np.maximum(gloss[idx], WET_GLOSS * wetness)
-        if with_albedo:
-            albedo[idx] *= 1 - WET_DARKENING * wetness
+        wet_street(albedo, reflectance, gloss, np.concatenate([where(name) for name in STREET_MATERIALS]), wetness)
     return albedo, reflectance, glass, gloss
 
 
@@ -339,13 +335,17 @@ def test_sensor_response_is_the_numpy_form():
 
 def test_surface_rays_are_the_gathered_offsets():
     rng = np.random.default_rng(6)
-    position, normal = random_vectors(rng, 30_000) * np.float32(40), random_vectors(rng, 30_000)
+    origin = np.array([3.5, -1.25, 1.73], np.float32)
+    directions, normal = random_vectors(rng, 30_000), random_vectors(rng, 30_000)
+    distance = rng.exponential(30.0, 30_000).astype(np.float32)
+    distance[:50] = 0.0
     index = np.flatnonzero(rng.random(30_000) < 0.6)
     direction = np.array([0.1, -0.4, 0.91], np.float32)
+    position = origin + directions * distance[:, None]
     rays = np.empty((len(index), 6), np.float32)
     rays[:, :3] = position[index] + normal[index] * np.float32(0.03)
     rays[:, 3:] = direction
-    assert same_bits(surface_rays(position, normal, index, direction, np.float32(0.03)), rays)
+    assert same_bits(surface_rays(origin, directions, distance, normal, index, direction, np.float32(0.03)), rays)
 
 
 def test_sky_reflection_is_the_numpy_form(camera_cast):

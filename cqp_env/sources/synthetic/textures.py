@@ -69,6 +69,15 @@ STREET_MATERIALS = ("road", "kerb", "sidewalk", "plaza")
 WET_DARKENING, WET_GLOSS, WET_ECHO = 0.6, 0.5, 0.5  # of street surfaces under a water film (wetness 1)
 
 
+def wet_street(albedo, reflectance, gloss, idx, wetness):
+    """A water film on the street hits `idx` (wetness in (0, 1]), in place: darker (albedo may be None), glossy
+    and echoing less laser light back."""
+    reflectance[idx] *= 1 - WET_ECHO * wetness
+    gloss[idx] = np.maximum(gloss[idx], WET_GLOSS * wetness)
+    if albedo is not None:
+        albedo[idx] *= 1 - WET_DARKENING * wetness
+
+
 def surface(material, uv, colour, param, with_albedo=True, wetness=0.0) -> Surface:
     """Evaluate the materials' textures at N hits (material N uint8, uv N×2, colour N×3, param N×2); a wet
     street (wetness in [0, 1]) is darker, glossy (it mirrors the sky) and echoes less laser light back."""
@@ -123,9 +132,5 @@ def surface(material, uv, colour, param, with_albedo=True, wetness=0.0) -> Surfa
     if len(idx):  # light paints return more laser light than dark ones
         reflectance[idx] *= 0.6 + 0.8 * np.take(colour, idx, axis=0).mean(axis=1)
     if wetness > 0:
-        idx = np.concatenate([where(name) for name in STREET_MATERIALS])
-        reflectance[idx] *= 1 - WET_ECHO * wetness
-        gloss[idx] = np.maximum(gloss[idx], WET_GLOSS * wetness)
-        if with_albedo:
-            albedo[idx] *= 1 - WET_DARKENING * wetness
+        wet_street(albedo, reflectance, gloss, np.concatenate([where(name) for name in STREET_MATERIALS]), wetness)
     return Surface(albedo, reflectance, glass, gloss)

@@ -246,8 +246,7 @@ class SyntheticDrive:
         distance = hits.t.copy()
         distance[miss] = 0.0
         surf = surface(hits.material, hits.uv, hits.colour, hits.param, wetness=self.light.wetness)
-        position = origin + directions * distance[:, None]
-        sun, sky_light = self._visibility(scene, position, hits.normal)
+        sun, sky_light = self._visibility(scene, (origin, directions, distance), hits.normal)
         linear = haze(radiance(surf.albedo, hits.normal, directions, sun, sky_light, surf.gloss, self.light),
                       distance, self.light)
         linear[miss] = sky(np.take(directions, miss, axis=0), self.light, pose[:2, 3])
@@ -259,15 +258,15 @@ class SyntheticDrive:
         image = develop(linear, self.light, self.camera, generator(self.seed, "noise", index))
         return image, labels
 
-    def _visibility(self, scene, position, normal):
-        """(sun, sky) visibility of hit points: sun 1 where a shadow ray towards the sun is not blocked;
+    def _visibility(self, scene, hit_rays, normal):
+        """(sun, sky) visibility of the hits of camera rays (`hit_rays`: origin, directions, distance): sun 1 where a shadow ray towards the sun is not blocked;
         sky 1 except on upward-facing surfaces with something within AMBIENT_REACH metres above them
         (under cars, trees, awnings), where only AMBIENT_UNDER of the sky light arrives."""
-        sun = np.zeros(len(position), np.float32)
-        sky_light = np.ones(len(position), np.float32)
+        sun = np.zeros(len(normal), np.float32)
+        sky_light = np.ones(len(normal), np.float32)
         facing = np.flatnonzero(dot3(normal, self.light.sun_direction) > 0)
         if self.light.overcast < 1 and len(facing):
-            sun[facing] = ~self._occluded(scene, position, normal, facing, self.light.sun_direction)
+            sun[facing] = ~self._occluded(scene, hit_rays, normal, facing, self.light.sun_direction)
         # sky cover varies slowly: test it on every second pixel of every second row, spread to 2×2 blocks
         upward = (normal[:, 2] > 0.7).reshape(IMAGE_HEIGHT, IMAGE_WIDTH)
         sampled = np.zeros_like(upward)
@@ -275,15 +274,16 @@ class SyntheticDrive:
         up = np.flatnonzero(sampled)
         if len(up):
             covered = np.zeros_like(upward)
-            covered.ravel()[up] = self._occluded(scene, position, normal, up, np.array([0, 0, 1], np.float32),
+            covered.ravel()[up] = self._occluded(scene, hit_rays, normal, up, np.array([0, 0, 1], np.float32),
                                                  AMBIENT_REACH)
             blocks = np.repeat(np.repeat(covered[::2, ::2], 2, axis=0), 2, axis=1)[:IMAGE_HEIGHT, :IMAGE_WIDTH]
             sky_light[(blocks & upward).ravel()] = AMBIENT_UNDER
         return sun, sky_light
 
-    def _occluded(self, scene, position, normal, index, direction, reach=np.inf):
-        """Whether rays from just above the surfaces of hits `index` towards `direction` hit something within `reach`."""
-        rays = surface_rays(position, normal, index, direction, np.float32(SHADOW_BIAS))
+    def _occluded(self, scene, hit_rays, normal, index, direction, reach=np.inf):
+        """Whether rays from just above the surfaces of hits `index` (of `hit_rays`) towards `direction` hit something
+        within `reach`."""
+        rays = surface_rays(*hit_rays, normal, index, direction, np.float32(SHADOW_BIAS))
         clock = perf_counter()
         blocked = scene.scene.test_occlusions(o3d.core.Tensor.from_numpy(rays), tfar=reach,
                                               nthreads=scene.threads).numpy()
