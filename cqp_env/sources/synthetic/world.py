@@ -54,7 +54,7 @@ class _Scene:
 def _attributes(mesh: Mesh) -> np.ndarray:
     """Per triangle: colour (3), texture parameters (2), material (1) and the uvs of its corners (6)."""
     return np.concatenate([mesh.colour, mesh.param, mesh.material[:, None].astype(np.float32),
-                           mesh.uvs[mesh.triangles].reshape(-1, 6)], axis=1).astype(np.float32)
+                           np.take(mesh.uvs, mesh.triangles, axis=0).reshape(-1, 6)], axis=1).astype(np.float32)
 
 
 def _scene(mesh: Mesh, origin_x: float, attributes=None, threads: int = 0) -> _Scene:
