@@ -14,6 +14,7 @@ from cqp_env.sources.synthetic import textures
 from cqp_env.sources.synthetic.materials import (MATERIAL_GLASS, MATERIAL_GLOSS, MATERIAL_ID, MATERIAL_REFLECTANCE,
                                                  NO_HIT)
 from cqp_env.sources.synthetic.meshes import Mesh, dot3, rotate, rotate_each
+from cqp_env.sources.synthetic.ray_array import ray_array
 from cqp_env.sources.synthetic.reflection import sky_reflection
 from cqp_env.sources.synthetic.scan_points import incidence, scan_points
 from cqp_env.sources.synthetic.sensor_response import sensor_response
@@ -421,3 +422,14 @@ def test_incidence_and_scan_points_are_the_numpy_forms(camera_cast):
     points[:, :3] = directions[sel] * measured[:, None]
     points[:, 3] = np.round(np.clip(intensity, 0, 1), 2)
     assert same_bits(scan_points(directions, sel, measured, intensity, np.float32(100)), points)
+
+
+def test_ray_array_is_the_two_assignments():
+    rng = np.random.default_rng(10)
+    directions = random_vectors(rng, 20_000, np.float64)[:, ::-1].astype(np.float32)[::2]  # a strided view
+    for origins in (np.array([1.5, -0.25, 1.73], np.float32), random_vectors(rng, len(directions)),
+                    random_vectors(rng, len(directions), np.float64) * 1e3):
+        rays = np.empty((len(directions), 6), np.float32)
+        rays[:, :3] = origins
+        rays[:, 3:] = directions
+        assert same_bits(ray_array(origins, directions), rays)

@@ -25,6 +25,7 @@ from .route import route
 from .sensors import (IMAGE_HEIGHT, IMAGE_WIDTH, camera_rays, kitti_calibration, laser_model, lidar_rays,
                       sweep_times)
 from .shading import camera_model, develop, haze, lighting, motion_blur, radiance, sky
+from .ray_array import ray_array
 from .rng import generator
 from .scan_points import incidence, scan_points
 from .surface_rays import surface_rays
@@ -80,10 +81,7 @@ class _Hits:
 
 def _cast(scene: _Scene, origins, directions) -> _Hits:
     """Closest hits of rays (origins N×3 or 3, directions N×3, float32); normals face the ray."""
-    rays = np.empty((len(directions), 6), np.float32)
-    rays[:, :3] = origins
-    rays[:, 3:] = directions
-    result = scene.scene.cast_rays(o3d.core.Tensor.from_numpy(rays), nthreads=scene.threads)
+    result = scene.scene.cast_rays(o3d.core.Tensor.from_numpy(ray_array(origins, directions)), nthreads=scene.threads)
     t = result["t_hit"].numpy()
     normal, material, uv, colour, param = hit_attributes(
         t, result["primitive_ids"].numpy(), result["primitive_normals"].numpy(), result["primitive_uvs"].numpy(),
