@@ -25,7 +25,9 @@ from .route import route
 from .sensors import (IMAGE_HEIGHT, IMAGE_WIDTH, camera_rays, kitti_calibration, laser_model, lidar_rays,
                       sweep_times)
 from .shading import camera_model, develop, haze, lighting, motion_blur, radiance, sky
+from .ray_array import ray_array
 from .rng import generator
+from .scan_points import incidence, scan_points
 from .surface_rays import surface_rays
 from .textures import surface
 
@@ -53,7 +55,7 @@ class _Scene:
 def _attributes(mesh: Mesh) -> np.ndarray:
     """Per triangle: colour (3), texture parameters (2), material (1) and the uvs of its corners (6)."""
     return np.concatenate([mesh.colour, mesh.param, mesh.material[:, None].astype(np.float32),
-                           mesh.uvs[mesh.triangles].reshape(-1, 6)], axis=1).astype(np.float32)
+                           np.take(mesh.uvs, mesh.triangles, axis=0).reshape(-1, 6)], axis=1).astype(np.float32)
 
 
 def _scene(mesh: Mesh, origin_x: float, attributes=None, threads: int = 0) -> _Scene:
@@ -79,10 +81,7 @@ class _Hits:
 
 def _cast(scene: _Scene, origins, directions) -> _Hits:
     """Closest hits of rays (origins N×3 or 3, directions N×3, float32); normals face the ray."""
-    rays = np.empty((len(directions), 6), np.float32)
-    rays[:, :3] = origins
-    rays[:, 3:] = directions
-    result = scene.scene.cast_rays(o3d.core.Tensor.from_numpy(rays), nthreads=scene.threads)
+    result = scene.scene.cast_rays(o3d.core.Tensor.from_numpy(ray_array(origins, directions)), nthreads=scene.threads)
     t = result["t_hit"].numpy()
     normal, material, uv, colour, param = hit_attributes(
         t, result["primitive_ids"].numpy(), result["primitive_normals"].numpy(), result["primitive_uvs"].numpy(),
@@ -240,16 +239,15 @@ class SyntheticDrive:
     def _render(self, scene, hits: _Hits, origin, directions, pose, index):
         """The camera image and its label image; surfaces are shaded for every pixel, then the pixels
         whose ray hit nothing get the sky."""
-        labels = MATERIAL_CLASS[hits.material].reshape(IMAGE_HEIGHT, IMAGE_WIDTH)
+        labels = np.take(MATERIAL_CLASS, hits.material).reshape(IMAGE_HEIGHT, IMAGE_WIDTH)
         miss = np.flatnonzero(~np.isfinite(hits.t))
         distance = hits.t.copy()
         distance[miss] = 0.0
         surf = surface(hits.material, hits.uv, hits.colour, hits.param, wetness=self.light.wetness)
-        position = origin + directions * distance[:, None]
-        sun, sky_light = self._visibility(scene, position, hits.normal)
+        sun, sky_light = self._visibility(scene, (origin, directions, distance), hits.normal)
         linear = haze(radiance(surf.albedo, hits.normal, directions, sun, sky_light, surf.gloss, self.light),
                       distance, self.light)
-        linear[miss] = sky(directions[miss], self.light, pose[:2, 3])
+        linear[miss] = sky(np.take(directions, miss, axis=0), self.light, pose[:2, 3])
         linear = linear.reshape(IMAGE_HEIGHT, IMAGE_WIDTH, 3)
         if self.camera.motion_blur:
             linear = motion_blur(linear, hits.t.reshape(IMAGE_HEIGHT, IMAGE_WIDTH), pose,
@@ -258,15 +256,15 @@ class SyntheticDrive:
         image = develop(linear, self.light, self.camera, generator(self.seed, "noise", index))
         return image, labels
 
-    def _visibility(self, scene, position, normal):
-        """(sun, sky) visibility of hit points: sun 1 where a shadow ray towards the sun is not blocked;
+    def _visibility(self, scene, hit_rays, normal):
+        """(sun, sky) visibility of the hits of camera rays (`hit_rays`: origin, directions, distance): sun 1 where a shadow ray towards the sun is not blocked;
         sky 1 except on upward-facing surfaces with something within AMBIENT_REACH metres above them
         (under cars, trees, awnings), where only AMBIENT_UNDER of the sky light arrives."""
-        sun = np.zeros(len(position), np.float32)
-        sky_light = np.ones(len(position), np.float32)
+        sun = np.zeros(len(normal), np.float32)
+        sky_light = np.ones(len(normal), np.float32)
         facing = np.flatnonzero(dot3(normal, self.light.sun_direction) > 0)
         if self.light.overcast < 1 and len(facing):
-            sun[facing] = ~self._occluded(scene, position, normal, facing, self.light.sun_direction)
+            sun[facing] = ~self._occluded(scene, hit_rays, normal, facing, self.light.sun_direction)
         # sky cover varies slowly: test it on every second pixel of every second row, spread to 2×2 blocks
         upward = (normal[:, 2] > 0.7).reshape(IMAGE_HEIGHT, IMAGE_WIDTH)
         sampled = np.zeros_like(upward)
@@ -274,15 +272,16 @@ class SyntheticDrive:
         up = np.flatnonzero(sampled)
         if len(up):
             covered = np.zeros_like(upward)
-            covered.ravel()[up] = self._occluded(scene, position, normal, up, np.array([0, 0, 1], np.float32),
+            covered.ravel()[up] = self._occluded(scene, hit_rays, normal, up, np.array([0, 0, 1], np.float32),
                                                  AMBIENT_REACH)
             blocks = np.repeat(np.repeat(covered[::2, ::2], 2, axis=0), 2, axis=1)[:IMAGE_HEIGHT, :IMAGE_WIDTH]
             sky_light[(blocks & upward).ravel()] = AMBIENT_UNDER
         return sun, sky_light
 
-    def _occluded(self, scene, position, normal, index, direction, reach=np.inf):
-        """Whether rays from just above the surfaces of hits `index` towards `direction` hit something within `reach`."""
-        rays = surface_rays(position, normal, index, direction, np.float32(SHADOW_BIAS))
+    def _occluded(self, scene, hit_rays, normal, index, direction, reach=np.inf):
+        """Whether rays from just above the surfaces of hits `index` (of `hit_rays`) towards `direction` hit something
+        within `reach`."""
+        rays = surface_rays(*hit_rays, normal, index, direction, np.float32(SHADOW_BIAS))
         clock = perf_counter()
         blocked = scene.scene.test_occlusions(o3d.core.Tensor.from_numpy(rays), tfar=reach,
                                               nthreads=scene.threads).numpy()
@@ -296,23 +295,22 @@ class SyntheticDrive:
         rng = generator(self.seed, "noise", index, 1)
         laser = self.laser
         sel = np.flatnonzero(laser.in_range(hits.t, ring))
-        surf = surface(hits.material[sel], hits.uv[sel], hits.colour[sel], hits.param[sel], with_albedo=False,
+        surf = surface(hits.material[sel], np.take(hits.uv, sel, axis=0), np.take(hits.colour, sel, axis=0),
+                       np.take(hits.param, sel, axis=0), with_albedo=False,
                        wetness=self.light.wetness)
-        cos_inc = np.abs(np.einsum("ij,ij->i", hits.normal[sel], world_dirs[sel]))
+        cos_inc = incidence(hits.normal, world_dirs, sel)
         distance = hits.t[sel]
         u = rng.random((3, len(sel)), dtype=np.float32)
         returned = laser.returns(surf.reflectance, surf.glass, cos_inc, distance, u)
         sel, distance, reflectance, cos_inc = sel[returned], distance[returned], surf.reflectance[returned], cos_inc[returned]
         measured = distance + rng.standard_normal(len(sel), dtype=np.float32) * np.float32(laser.range_noise)
-        depth = MATERIAL_PENETRATION[hits.material[sel]]
+        depth = np.take(MATERIAL_PENETRATION, hits.material[sel])
         porous = np.flatnonzero(depth > 0)
         measured[porous] += np.minimum(rng.exponential(depth[porous]), 3 * depth[porous]).astype(np.float32)
         intensity = (reflectance * (0.8 + 0.2 * cos_inc) * laser.beam_gain[ring[sel]]
                      + 0.03 * rng.standard_normal(len(sel), dtype=np.float32))
-        points = np.empty((len(sel), 4), np.float32)
-        points[:, :3] = velo_dirs[sel] * measured[:, None]
-        points[:, 3] = np.round(np.clip(intensity, 0, 1), 2)
-        return points, MATERIAL_CLASS[hits.material[sel]]
+        points = scan_points(velo_dirs, sel, measured, intensity, intensity.dtype.type(100))
+        return points, np.take(MATERIAL_CLASS, hits.material[sel])
 
 
 def _shift(dx: float):
