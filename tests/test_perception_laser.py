@@ -389,3 +389,20 @@ def test_simulated_reference_labels_with_the_shipped_models(simulated_frames):
         assert np.mean(problem.gt[hit] != SKY) > 0.97
         assert np.mean(problem.gt[hit & ~problem.on_ground] != GROUND) > 0.95
     assert correct / pixels > 3 / N_CLASSES  # pLDA argmax: far better than the 1/7 of guessing
+
+
+@needs_kitti
+def test_prepare_frame_laser_side_jobs_match_the_serial_laser_side():
+    """prepare_frame's laser side in side jobs (ground, then clusters and local shape beside each other) gives the
+    laser_scan, association and laser_stats of the serial laser_constraints and laser_geometry, bit for bit."""
+    from cqp_env.perception.pipeline import (PerceptionModels, PerceptionSettings, laser_constraints, laser_geometry,
+                                             prepare_frame)
+
+    frame, settings = ObjectDataset(KITTI_OBJECT.parent).frame(0), PerceptionSettings()
+    problem = prepare_frame(frame, settings, PerceptionModels.load(use_fcn=False))
+    laser = laser_constraints(frame, problem.superpixels, problem.m, settings)
+    stats = laser_geometry(frame, problem.superpixels, problem.m, settings, laser)
+    np.testing.assert_array_equal(problem.laser_stats, stats)
+    for field in ("group", "laser_hit", "on_ground"):
+        np.testing.assert_array_equal(getattr(problem, field), getattr(laser.association, field))
+    assert problem.meta["laser_clusters"] == laser.cluster.max() + 1

@@ -169,11 +169,11 @@ def models_digest(paths: dict) -> str:
 def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels) -> FrameProblem:
     """Build one frame's CRF problem; `meta` holds provenance, laser statistics and seconds per stage.
 
-    The laser side up to the association (ground plane, projection, clusters) and the FCN need no
-    superpixels, so they run in side threads beside SLIC and the features, and so do the texture histograms
-    and the graph's layout (edges, mean colours) beside the colour features (OpenCV, numpy, scipy, torch and
-    the compiled loops release the GIL); the problem is the same bit for bit as when the stages run one after
-    another.
+    The laser side up to the association (ground plane and projection, then clusters and local shape beside
+    each other) and the FCN need no superpixels, so they run in side threads beside SLIC and the features, and so
+    do the texture histograms and the graph's layout (edges, mean colours) beside the colour features (OpenCV,
+    numpy, scipy, torch and the compiled loops release the GIL); the problem is the same bit for bit as when the
+    stages run one after another.
     A stage's seconds are its own work, wherever it ran, so they add up to more than the frame's time.
     RANSAC's one-thread BLAS limit holds for the whole process while it runs, so frames are prepared in
     parallel by processes (cache.prepare_source), not by threads of one process.
@@ -191,7 +191,7 @@ def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels)
 
     image = frame.image
     pool = _side_threads()
-    laser_job = pool.submit(_timed, laser_scan, frame, image.shape[:2], settings) if frame.has_scan else None
+    laser_jobs = _laser_jobs(pool, frame, image.shape[:2], settings) if frame.has_scan else None
     fcn_job = None if models.fcn is None else pool.submit(_timed, models.fcn.predict, image)
     superpixels, m = slic_superpixels(image, settings.n_segments, settings.compactness)
     size = superpixel_sizes(superpixels, m)
@@ -203,8 +203,9 @@ def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels)
     (texture, texture_seconds), texture_wait = _joined(texture_job)
     features = superpixel_features(image, superpixels, m, centroids, size, texture=texture, colour=colour)
     lap("features", beside=texture_seconds, waited=texture_wait)
-    # joined before pLDA's product: the laser side's BLAS limit is process-wide and restores the default on its exit
-    (scan, laser_seconds), laser_wait = _joined(laser_job) if laser_job else ((None, 0.0), 0.0)
+    # ground and clusters joined before pLDA's product: RANSAC's BLAS limit is process-wide and restores the default
+    # on its exit (the local shape may run on: its 3×3 eigh takes one thread whatever the limit)
+    scan_parts, laser_seconds, laser_wait = _joined_laser(laser_jobs[:2]) if laser_jobs else (None, 0.0, 0.0)
     with blas_threads(1):  # BLAS's thread count changes the product's last bits: one, whatever the machine's cores
         plda = models.plda.predict_proba(features)
     fcn_seconds = fcn_wait = 0.0
@@ -218,15 +219,19 @@ def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels)
     (layout, layout_seconds), layout_wait = _joined(layout_job)
     edges, dissim, zeta = build_graph(image, superpixels, m, centroids, size, features, layout=layout)
     lap("graph", beside=layout_seconds, waited=layout_wait)
-    laser_stats = None
-    if scan is None:  # a scanless frame: no laser segments, no ground plane and no reference labels
+    laser_stats, shape_wait = None, 0.0
+    if scan_parts is None:  # a scanless frame: no laser segments, no ground plane and no reference labels
         laser, laser_meta = no_laser(m), {"laser": False, "laser_points": 0, "laser_clusters": 0, "laser_groups": 0}
         agree, differ = np.full(m, -1, dtype=np.int64), np.zeros((m, N_CLASSES), dtype=bool)
     else:
+        ground, cluster = scan_parts
+        (shape, shape_seconds), shape_wait = _joined(laser_jobs[2])
+        scan = LaserScan(ground.plane, ground.points, ground.projection, cluster, shape)
         laser_side = laser_constraints(frame, superpixels, m, settings, scan)
         laser, laser_meta = laser_side.association, {"laser": True, **laser_side.meta()}
-    lap("laser", beside=laser_seconds)
-    if scan is not None:
+        laser_seconds += shape_seconds
+    lap("laser", beside=laser_seconds, waited=shape_wait)
+    if scan_parts is not None:
         laser_stats = laser_geometry(frame, superpixels, m, settings, laser_side)
         lap("laser_geometry")
         agree = agree_labels(plda, fcn, laser.laser_hit, laser.on_ground)
@@ -247,17 +252,37 @@ _THREADS = {}
 
 
 def _side_threads() -> ThreadPoolExecutor:
-    """This process's four threads for the work prepare_frame runs beside the main thread (laser side, FCN,
-    texture, graph layout; made anew after a fork, which threads do not survive)."""
+    """This process's six threads for the work prepare_frame runs beside the main thread (the laser side's
+    ground, clusters and local shape, FCN, texture, graph layout; made anew after a fork, which threads do not
+    survive)."""
     if _THREADS.get("pid") != os.getpid():
-        _THREADS.update(pid=os.getpid(), pool=ThreadPoolExecutor(4, thread_name_prefix="prepare-frame"))
+        _THREADS.update(pid=os.getpid(), pool=ThreadPoolExecutor(6, thread_name_prefix="prepare-frame"))
     return _THREADS["pool"]
+
+
+def _laser_jobs(pool, frame, image_shape, settings):
+    """Side jobs of laser_scan: (ground, clusters, local shape), the last two beside each other once the first
+    is done (a job waits only for one submitted before it, so the pool's FIFO order cannot deadlock)."""
+    ground = pool.submit(_timed, laser_ground, frame, image_shape, settings)
+    return (ground, pool.submit(_then, ground, laser_clusters, settings),
+            pool.submit(_then, ground, laser_shape, settings))
+
+
+def _joined_laser(jobs):
+    """((LaserGround, cluster ids), their seconds, seconds the main thread waited) of the first two laser jobs."""
+    ((ground, ground_seconds), ground_wait), ((cluster, cluster_seconds), cluster_wait) = map(_joined, jobs)
+    return (ground, cluster), ground_seconds + cluster_seconds, ground_wait + cluster_wait
 
 
 def _timed(function, *args):
     """(function(*args), the seconds it took)."""
     start = time.perf_counter()
     return function(*args), time.perf_counter() - start
+
+
+def _then(job, function, *args):
+    """(function(job's result, *args), the seconds it took): a side job after another one."""
+    return _timed(function, job.result()[0], *args)
 
 
 def _joined(job):
@@ -267,12 +292,22 @@ def _joined(job):
 
 
 @dataclass(frozen=True)
-class LaserScan:
-    """The laser side of one frame before the superpixels: ground plane, projected points and their cluster ids."""
+class LaserGround:
+    """The scan within max_range, its ground plane and which of its points land on the image."""
 
     plane: GroundPlane
     points: np.ndarray  # the scan within max_range (N×4)
     projection: ImageProjection  # which of `points` land on the image, and where
+
+    def above(self) -> np.ndarray:
+        """Positions in `points` of the projected non-ground points, in their order."""
+        return self.projection.index[~self.plane.inliers[self.projection.index]]
+
+
+@dataclass(frozen=True)
+class LaserScan(LaserGround):
+    """The laser side of one frame before the superpixels: ground plane, projected points and their cluster ids."""
+
     cluster: np.ndarray  # cluster id per projected point, −1 for ground, noise or small clusters
     shape: np.ndarray  # local_shape of the projected non-ground points, in their order (laser_geometry)
 
@@ -297,7 +332,14 @@ def no_laser(m: int) -> LaserAssociation:
 
 def laser_scan(frame, image_shape, settings: PerceptionSettings) -> LaserScan:
     """Ground plane of the whole scan, and Euclidean clusters and local shape of the non-ground points seen by the
-    camera.
+    camera (prepare_frame runs the three parts in side threads, the last two beside each other)."""
+    ground = laser_ground(frame, image_shape, settings)
+    return LaserScan(ground.plane, ground.points, ground.projection, laser_clusters(ground, settings),
+                     laser_shape(ground, settings))
+
+
+def laser_ground(frame, image_shape, settings: PerceptionSettings) -> LaserGround:
+    """The scan within max_range, its RANSAC ground plane and its projection onto the image.
 
     RANSAC's products run in one BLAS thread (cqp_env.perception.threads; the same bits as two here), as pLDA's do.
     """
@@ -310,14 +352,20 @@ def laser_scan(frame, image_shape, settings: PerceptionSettings) -> LaserScan:
         if not settings.ground_fallback:
             raise GroundPlaneError(f"frame {frame.drive}#{frame.index}: {error}") from None
         plane = nominal_ground_plane(points, settings.ground_height, settings.ground_distance)
-    projection = project_to_image(frame.calib, points, image_shape, settings.min_depth)
-    ground = plane.inliers[projection.index]
-    cluster = np.full(len(projection), -1, dtype=np.int64)
-    cluster[~ground] = euclidean_clusters(points[projection.index[~ground]], settings.cluster_radius,
-                                          settings.cluster_min_points)
-    # the points' local shape (laser_stats) needs no superpixels: it is found here, beside SLIC
-    shape = local_shape(points[projection.index[~ground], :3], settings.shape_neighbours, settings.shape_radius)
-    return LaserScan(plane, points, projection, cluster, shape)
+    return LaserGround(plane, points, project_to_image(frame.calib, points, image_shape, settings.min_depth))
+
+
+def laser_clusters(ground: LaserGround, settings: PerceptionSettings) -> np.ndarray:
+    """Cluster id of each projected point: Euclidean clusters of the non-ground ones, −1 for the others."""
+    cluster = np.full(len(ground.projection), -1, dtype=np.int64)
+    cluster[~ground.plane.inliers[ground.projection.index]] = euclidean_clusters(
+        ground.points[ground.above()], settings.cluster_radius, settings.cluster_min_points)
+    return cluster
+
+
+def laser_shape(ground: LaserGround, settings: PerceptionSettings) -> np.ndarray:
+    """local_shape of the projected non-ground points, in their order (laser_stats; it needs no superpixels)."""
+    return local_shape(ground.points[ground.above(), :3], settings.shape_neighbours, settings.shape_radius)
 
 
 def laser_geometry(frame, superpixels: np.ndarray, m: int, settings: PerceptionSettings,
