@@ -87,3 +87,37 @@ def test_slic_labels_refuses_what_opencv_would_not_take():
         slic_labels(np.zeros((10, 10), np.uint8), 5, 20.0, 5, 20)
     with pytest.raises(ValueError, match="min_element_size"):
         slic_labels(np.zeros((10, 10, 3), np.uint8), 5, 20.0, 5, 101)
+
+
+def pixel_by_pixel_seeds(planes, labels, n_seeds):
+    """The centre update as it was: float32 sums pixel by pixel in raster order (np.add.at), then the means."""
+    k = labels.ravel()
+    rows, cols = np.divmod(np.arange(k.size), labels.shape[1])
+    sums = np.zeros((n_seeds, 5), np.float32)
+    for b, values in enumerate([*planes.reshape(3, -1), cols.astype(np.float32), rows.astype(np.float32)]):
+        np.add.at(sums[:, b], k, values)
+    size = np.maximum(np.bincount(k, minlength=n_seeds), 1).astype(np.float32)
+    return sums / size[:, None]
+
+
+@pytest.mark.parametrize("case", ["random runs", "single pixels", "one label", "frame"])
+def test_seed_update_run_by_run_is_pixel_by_pixels(case):
+    """_move_seeds' run-by-run sums give the pixel-by-pixel means bit for bit (a seed without pixels included)."""
+    from cqp_env.perception.slic_kernel import _move_seeds
+
+    rng = np.random.default_rng(3)
+    if case == "frame":
+        image = cv2.resize(smooth_random_image((96, 160), 5), (320, 120))
+        lab = lab_image(image)
+        labels = opencv_slic(lab, 10, 20, 1, 25).astype(np.int32)
+    else:
+        lab = rng.integers(0, 256, (40, 70, 3)).astype(np.uint8)
+        labels = {"random runs": np.repeat(rng.integers(0, 30, (40, 14)), 5, axis=1),
+                  "single pixels": rng.integers(0, 30, (40, 70)),
+                  "one label": np.full((40, 70), 3)}[case].astype(np.int32)
+    n_seeds = int(labels.max()) + 2  # the last seed has no pixels
+    planes = np.ascontiguousarray(lab.transpose(2, 0, 1), dtype=np.float32)
+    seeds, seeds_x, seeds_y = np.zeros((n_seeds, 3), np.float32), np.zeros(n_seeds, np.float32), np.zeros(n_seeds, np.float32)
+    _move_seeds(planes, labels, seeds, seeds_x, seeds_y)
+    expected = pixel_by_pixel_seeds(planes, labels, n_seeds)
+    np.testing.assert_array_equal(np.column_stack([seeds, seeds_x, seeds_y]).view(np.uint32), expected.view(np.uint32))

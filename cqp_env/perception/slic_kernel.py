@@ -142,22 +142,30 @@ def _assign(planes, seeds, seeds_x, seeds_y, labels, distance, step, xywt):
 def _move_seeds(planes, labels, seeds, seeds_x, seeds_y):
     """SeedsCenters and SeedNormInvoker: each seed to the float32 mean colour and position of its pixels
     (a seed without pixels to colour 0 at (0, 0)). The sums are of integers; while every count times the
-    largest summand stays below 2^24 they are exact in any order, so they are taken in raster order,
-    else again in OpenCV's (columns outer)."""
+    largest summand stays below 2^24 they are exact in any order, so they are taken run by run (a row's
+    pixels of one label summed, then added to its seed; x and y as integer series), else again pixel by
+    pixel in OpenCV's order (columns outer)."""
     height, width = labels.shape
     n_seeds = len(seeds_x)
     sums = np.zeros((n_seeds, 3), np.float32)
     sum_x, sum_y = np.zeros(n_seeds, np.float32), np.zeros(n_seeds, np.float32)
     count = np.zeros(n_seeds, np.int64)
     for y in range(height):
-        for x in range(width):
-            k = labels[y, x]
-            sums[k, 0] += planes[0, y, x]
-            sums[k, 1] += planes[1, y, x]
-            sums[k, 2] += planes[2, y, x]
-            sum_x[k] += F32(x)
-            sum_y[k] += F32(y)
-            count[k] += 1
+        x = 0
+        while x < width:
+            k, start = labels[y, x], x
+            run0, run1, run2 = F32(0.0), F32(0.0), F32(0.0)
+            while x < width and labels[y, x] == k:
+                run0 += planes[0, y, x]
+                run1 += planes[1, y, x]
+                run2 += planes[2, y, x]
+                x += 1
+            sums[k, 0] += run0
+            sums[k, 1] += run1
+            sums[k, 2] += run2
+            sum_x[k] += F32((start + x - 1) * (x - start) // 2)
+            sum_y[k] += F32(y * (x - start))
+            count[k] += x - start
     if count.max() * max(width, height, 256) >= 2 ** 24:
         sums[:], sum_x[:], sum_y[:] = 0, 0, 0
         for x in range(width):
