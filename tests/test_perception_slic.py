@@ -121,3 +121,49 @@ def test_seed_update_run_by_run_is_pixel_by_pixels(case):
     _move_seeds(planes, labels, seeds, seeds_x, seeds_y)
     expected = pixel_by_pixel_seeds(planes, labels, n_seeds)
     np.testing.assert_array_equal(np.column_stack([seeds, seeds_x, seeds_y]).view(np.uint32), expected.view(np.uint32))
+
+
+def opencv_connectivity(labels, n_labels, min_element_size):
+    """enforceLabelConnectivity as OpenCV writes it, in Python: pieces grown from (x, y) stacks in raster order."""
+    height, width = labels.shape
+    smallest = max(3, (height * width // n_labels) // int(np.float32(100.0) / np.float32(min_element_size) + np.float32(0.5)))
+    out = np.full((height, width), -1)
+    label = adjacent = 0
+    for j in range(height):
+        for k in range(width):
+            if out[j, k] >= 0:
+                continue
+            out[j, k], piece = label, [(k, j)]
+            for dx, dy in ((-1, 0), (0, -1), (1, 0), (0, 1)):
+                x, y = k + dx, j + dy
+                if 0 <= x < width and 0 <= y < height and out[y, x] >= 0:
+                    adjacent = out[y, x]
+            for x0, y0 in piece:  # grows while it is read
+                for dx, dy in ((-1, 0), (0, -1), (1, 0), (0, 1)):
+                    x, y = x0 + dx, y0 + dy
+                    if 0 <= x < width and 0 <= y < height and out[y, x] < 0 and labels[y, x] == labels[j, k]:
+                        out[y, x] = label
+                        piece.append((x, y))
+            if len(piece) <= smallest:
+                for x, y in piece:
+                    out[y, x] = adjacent
+                label -= 1
+            label += 1
+    return out
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_connectivity_pass_is_opencvs_on_random_label_maps(seed):
+    """_enforce_connectivity (flat indices, one queue) numbers and merges pieces as OpenCV's pass does, on maps
+    of many small pieces, a single row or column and one label."""
+    from cqp_env.perception.slic_kernel import _enforce_connectivity
+
+    rng = np.random.default_rng(seed)
+    shapes = [(23, 31), (1, 40), (40, 1), (17, 17)]
+    for shape in shapes:
+        for labels in (rng.integers(0, 4, shape), np.repeat(rng.integers(0, 9, (shape[0], -(-shape[1] // 3))), 3, axis=1)[:, :shape[1]],
+                       np.zeros(shape)):
+            labels = labels.astype(np.int32)
+            for n_labels, min_element_size in ((9, 25), (2, 100), (40, 1)):
+                np.testing.assert_array_equal(_enforce_connectivity(labels, n_labels, min_element_size),
+                                              opencv_connectivity(labels, n_labels, min_element_size))

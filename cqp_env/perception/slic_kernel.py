@@ -18,8 +18,6 @@ F32 = np.float32
 INT_MAX = np.iinfo(np.int32).max
 DX8 = np.array([-1, -1, 0, 1, 1, 1, 0, -1], np.int64)
 DY8 = np.array([0, -1, -1, -1, 0, 1, 1, 1], np.int64)
-DX4 = np.array([-1, 0, 1, 0], np.int64)  # left, up, right, down
-DY4 = np.array([0, -1, 0, 1], np.int64)
 
 
 def slic_labels(lab: np.ndarray, region_size: int, ruler: float, iterations: int, min_element_size: int) -> np.ndarray:
@@ -194,33 +192,37 @@ def _enforce_connectivity(labels, n_labels, min_element_size):
     smallest = max(3, (size // n_labels) // division)
     flat = labels.ravel()
     out = np.full(size, INT_MAX, np.int32)
-    xs, ys = np.empty(size, np.int64), np.empty(size, np.int64)
+    queue = np.empty(size, np.int64)  # flat indices of the piece's pixels, in the order they were reached
     label, adjacent = 0, 0
     for start in range(size):
         if out[start] != INT_MAX:
             continue
-        j, k = start // width, start % width
         out[start] = label
-        xs[0], ys[0] = k, j
-        for n in range(4):
-            x, y = k + DX4[n], j + DY4[n]
-            if 0 <= x < width and 0 <= y < height and out[y * width + x] != INT_MAX:
-                adjacent = out[y * width + x]
+        queue[0] = start
+        column = start % width
+        if column > 0 and out[start - 1] != INT_MAX:
+            adjacent = out[start - 1]
+        if start >= width and out[start - width] != INT_MAX:
+            adjacent = out[start - width]
+        if column < width - 1 and out[start + 1] != INT_MAX:
+            adjacent = out[start + 1]
+        if start < size - width and out[start + width] != INT_MAX:
+            adjacent = out[start + width]
         own = flat[start]
         count, c = 1, 0
         while c < count:  # breadth first over the 4-neighbours with the same SLIC label
-            k, j = xs[c], ys[c]
-            for n in range(4):
-                x, y = k + DX4[n], j + DY4[n]
-                i = y * width + x
-                if 0 <= x < width and 0 <= y < height and out[i] == INT_MAX and flat[i] == own:
-                    xs[count], ys[count] = x, y
-                    out[i] = label
+            i = queue[c]
+            column = i % width
+            for near, inside in ((i - 1, column > 0), (i - width, i >= width), (i + 1, column < width - 1),
+                                 (i + width, i < size - width)):
+                if inside and out[near] == INT_MAX and flat[near] == own:
+                    queue[count] = near
+                    out[near] = label
                     count += 1
             c += 1
         if count <= smallest:
             for c in range(count):
-                out[ys[c] * width + xs[c]] = adjacent
+                out[queue[c]] = adjacent
             label -= 1
         label += 1
     return out.reshape(height, width)
