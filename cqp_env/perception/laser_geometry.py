@@ -37,7 +37,7 @@ def eigen_shape(covariance: np.ndarray) -> np.ndarray:
 def local_shape(xyz: np.ndarray, neighbours: int = 10, radius: float = 0.5, min_neighbours: int = 5) -> np.ndarray:
     """N×4 eigen_shape of each point's `neighbours` nearest points (itself included) within `radius` metres;
     NaN for a point with fewer than `min_neighbours` there (the covariances in one compiled pass,
-    cqp_env.perception.neighbour_covariance)."""
+    cqp_env.perception.neighbour_covariance; eigh, one LAPACK call a matrix, only where they count)."""
     from cqp_env.perception.neighbour_covariance import neighbour_covariances
 
     xyz = np.asarray(xyz, dtype=np.float64)[:, :3]
@@ -45,8 +45,9 @@ def local_shape(xyz: np.ndarray, neighbours: int = 10, radius: float = 0.5, min_
         return np.zeros((0, 4))
     distance, index = cKDTree(xyz).query(xyz, k=min(neighbours, len(xyz)), distance_upper_bound=radius)
     covariance, count = neighbour_covariances(xyz, distance.reshape(len(xyz), -1), index.reshape(len(xyz), -1))
-    shape = eigen_shape(covariance)
-    shape[count < min_neighbours] = np.nan
+    shape = np.full((len(xyz), 4), np.nan)
+    enough = count >= min_neighbours
+    shape[enough] = eigen_shape(covariance[enough])
     return shape
 
 
