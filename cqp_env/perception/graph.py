@@ -12,7 +12,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from cqp_env.perception.features import FEATURE_LAYOUT
-# the compiled loops (numba: pixel sums, Bhattacharyya distances) are imported inside the functions that use them:
+# the compiled loops (numba: pixel sums, neighbour pairs, Bhattacharyya distances) are imported inside the functions that use them:
 # numba takes a second to load and `cqp-env --help` must not pay for it
 
 HSV_CONE_DIAMETER = np.sqrt(5.0)  # θ_c: from (1, 0, 1) to (−1, 0, 0) in the (s cos h, s sin h, v) cone
@@ -21,6 +21,8 @@ HUE_COS, HUE_SIN = np.cos(np.arange(256) * (np.pi / 90.0)), np.sin(np.arange(256
 
 def neighbour_threshold(centroids, neighbours=10.0):
     """ζ such that the centroid graph's mean degree is as close as possible to `neighbours`."""
+    from cqp_env.perception.neighbour_pairs import first_listed
+
     m = len(centroids)
     if neighbours <= 0:
         raise ValueError(f"neighbours must be > 0, got {neighbours}")
@@ -28,11 +30,7 @@ def neighbour_threshold(centroids, neighbours=10.0):
         return 0.0
     k = min(m - 1, int(np.ceil(2 * neighbours)) + 1)
     distance, index = cKDTree(centroids).query(centroids, k=k + 1)
-    source = np.repeat(np.arange(m), k)
-    target = index[:, 1:].ravel()
-    key = np.minimum(source, target) * m + np.maximum(source, target)
-    _, first = np.unique(key, return_index=True)
-    pair_distance = np.sort(distance[:, 1:].ravel()[first])
+    pair_distance = np.sort(distance[:, 1:][first_listed(np.ascontiguousarray(index[:, 1:]))])  # each pair once
     wanted = int(np.clip(round(neighbours * m / 2), 1, len(pair_distance)))
     upper = pair_distance[wanted] if wanted < len(pair_distance) else pair_distance[-1] + 1.0
     return float(0.5 * (pair_distance[wanted - 1] + upper))
