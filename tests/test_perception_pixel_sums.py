@@ -154,3 +154,17 @@ def test_colour_statistics_are_the_bincount_ones(segmented):
 def test_cone_means_are_the_bincount_ones(segmented):
     image, superpixels, m, _, size = segmented
     assert_same_bits([hsv_cone_means(image, superpixels, m, size)], [bincount_cone(image, superpixels, m, size)])
+
+
+def test_all_pixels_is_the_masked_store(segmented):
+    """all_pixels as sky_view took it: True stored, then False at the superpixel of every pixel outside the mask
+    (a superpixel without pixels stays True)."""
+    from cqp_env.perception.pixel_sums import all_pixels
+
+    _, superpixels, m, _, _ = segmented
+    rng = np.random.default_rng(6)
+    for mask in (rng.random(superpixels.shape) < 0.999, superpixels % 5 != 0, np.ones(superpixels.shape, bool),
+                 np.zeros(superpixels.shape, bool)):
+        expected = np.ones(m + 1, bool)
+        expected[superpixels[~mask]] = False
+        np.testing.assert_array_equal(all_pixels(superpixels, mask, m + 1), expected)

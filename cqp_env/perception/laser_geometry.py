@@ -18,8 +18,8 @@ from scipy.spatial import cKDTree
 
 from cqp_env.core.problem import LASER_STATS
 from cqp_env.perception.association import majority_cluster
-# the compiled covariances (numba) are imported inside local_shape: numba takes a second to load and `cqp-env
-# --help` must not pay for it
+# the compiled loops (numba: covariances, pixel sums) are imported inside the functions that use them: numba takes
+# a second to load and `cqp-env --help` must not pay for it
 
 COLUMN = {name: c for c, name in enumerate(LASER_STATS)}
 
@@ -87,10 +87,10 @@ def _rays(matrices: tuple, image_shape: tuple) -> np.ndarray:
 def sky_view(rays: np.ndarray, superpixels: np.ndarray, m: int, normal: np.ndarray, top_deg: float) -> np.ndarray:
     """m bool: every pixel of the superpixel looks along a ray at most `top_deg` above the sensor's horizontal
     (below the top laser ring) that does not come down to the ground plane of unit normal `normal`."""
+    from cqp_env.perception.pixel_sums import all_pixels
+
     inside = (rays[..., 2] <= np.sin(np.radians(top_deg))) & (rays @ np.asarray(normal) >= 0)
-    view = np.ones(m, bool)
-    view[superpixels[~inside]] = False  # a superpixel with one pixel outside has no sky view
-    return view
+    return all_pixels(superpixels, inside, m)  # a superpixel with one pixel outside has no sky view
 
 
 def superpixel_laser_stats(superpixels: np.ndarray, m: int, row: np.ndarray, col: np.ndarray, xyz: np.ndarray,

@@ -109,3 +109,15 @@ def box_histograms(magnitude, angle, top, left, box, n_bins, magnitude_scale, or
                     bin_ = int(orientation * orientation_scale + half)
                     weights[i, c, 0 if bin_ == n_bins else bin_] += np.float64(value)
     return counts, weights
+
+
+@numba.njit(cache=True, nogil=True)
+def all_pixels(superpixels, mask, m):
+    """m bool: `mask` (H×W bool) holds at every pixel of the superpixel (True for one without pixels)."""
+    height, width = superpixels.shape
+    every = np.ones(m, np.bool_)
+    for y in range(height):
+        for x in range(width):
+            if not mask[y, x]:
+                every[superpixels[y, x]] = False
+    return every
