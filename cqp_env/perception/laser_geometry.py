@@ -18,8 +18,8 @@ from scipy.spatial import cKDTree
 
 from cqp_env.core.problem import LASER_STATS
 from cqp_env.perception.association import majority_cluster
-# the compiled covariances (numba) are imported inside local_shape: numba takes a second to load and `cqp-env
-# --help` must not pay for it
+# the compiled loops (numba: covariances, pixel sums) are imported inside the functions that use them: numba takes
+# a second to load and `cqp-env --help` must not pay for it
 
 COLUMN = {name: c for c, name in enumerate(LASER_STATS)}
 
@@ -37,7 +37,7 @@ def eigen_shape(covariance: np.ndarray) -> np.ndarray:
 def local_shape(xyz: np.ndarray, neighbours: int = 10, radius: float = 0.5, min_neighbours: int = 5) -> np.ndarray:
     """N×4 eigen_shape of each point's `neighbours` nearest points (itself included) within `radius` metres;
     NaN for a point with fewer than `min_neighbours` there (the covariances in one compiled pass,
-    cqp_env.perception.neighbour_covariance)."""
+    cqp_env.perception.neighbour_covariance; eigh, one LAPACK call a matrix, only where they count)."""
     from cqp_env.perception.neighbour_covariance import neighbour_covariances
 
     xyz = np.asarray(xyz, dtype=np.float64)[:, :3]
@@ -45,8 +45,9 @@ def local_shape(xyz: np.ndarray, neighbours: int = 10, radius: float = 0.5, min_
         return np.zeros((0, 4))
     distance, index = cKDTree(xyz).query(xyz, k=min(neighbours, len(xyz)), distance_upper_bound=radius)
     covariance, count = neighbour_covariances(xyz, distance.reshape(len(xyz), -1), index.reshape(len(xyz), -1))
-    shape = eigen_shape(covariance)
-    shape[count < min_neighbours] = np.nan
+    shape = np.full((len(xyz), 4), np.nan)
+    enough = count >= min_neighbours
+    shape[enough] = eigen_shape(covariance[enough])
     return shape
 
 
@@ -86,10 +87,10 @@ def _rays(matrices: tuple, image_shape: tuple) -> np.ndarray:
 def sky_view(rays: np.ndarray, superpixels: np.ndarray, m: int, normal: np.ndarray, top_deg: float) -> np.ndarray:
     """m bool: every pixel of the superpixel looks along a ray at most `top_deg` above the sensor's horizontal
     (below the top laser ring) that does not come down to the ground plane of unit normal `normal`."""
+    from cqp_env.perception.pixel_sums import all_pixels
+
     inside = (rays[..., 2] <= np.sin(np.radians(top_deg))) & (rays @ np.asarray(normal) >= 0)
-    view = np.ones(m, bool)
-    view[superpixels[~inside]] = False  # a superpixel with one pixel outside has no sky view
-    return view
+    return all_pixels(superpixels, inside, m)  # a superpixel with one pixel outside has no sky view
 
 
 def superpixel_laser_stats(superpixels: np.ndarray, m: int, row: np.ndarray, col: np.ndarray, xyz: np.ndarray,
