@@ -25,7 +25,21 @@ COLUMN = {name: c for c, name in enumerate(LASER_STATS)}
 
 
 def eigen_shape(covariance: np.ndarray) -> np.ndarray:
-    """N×4 (linearity, planarity, scatter, verticality) of N 3×3 covariances; NaN where λ1 = 0."""
+    """N×4 (linearity, planarity, scatter, verticality) of N 3×3 covariances; NaN where λ1 = 0.
+
+    In closed form (cqp_env.perception.closed_form_shape, within 1e-13 of LAPACK's), LAPACK's eigh for the
+    matrices with two eigenvalues too close for it."""
+    from cqp_env.perception.closed_form_shape import closed_form_shape
+
+    covariance = np.ascontiguousarray(covariance, dtype=np.float64)
+    shape, settled = closed_form_shape(covariance)
+    if not settled.all():
+        shape[~settled] = lapack_shape(covariance[~settled])
+    return shape
+
+
+def lapack_shape(covariance: np.ndarray) -> np.ndarray:
+    """eigen_shape by LAPACK's eigh (one call per matrix): the reference the closed form is held to."""
     values, vectors = np.linalg.eigh(covariance)  # ascending: λ3, λ2, λ1
     l3, l2, l1 = np.clip(values, 0.0, None).T
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -37,7 +51,7 @@ def eigen_shape(covariance: np.ndarray) -> np.ndarray:
 def local_shape(xyz: np.ndarray, neighbours: int = 10, radius: float = 0.5, min_neighbours: int = 5) -> np.ndarray:
     """N×4 eigen_shape of each point's `neighbours` nearest points (itself included) within `radius` metres;
     NaN for a point with fewer than `min_neighbours` there (the covariances in one compiled pass,
-    cqp_env.perception.neighbour_covariance; eigh, one LAPACK call a matrix, only where they count)."""
+    cqp_env.perception.neighbour_covariance; their eigen-decomposition only where they count)."""
     from cqp_env.perception.neighbour_covariance import neighbour_covariances
 
     xyz = np.asarray(xyz, dtype=np.float64)[:, :3]

@@ -37,7 +37,8 @@ from cqp_env.core.problem import FrameProblem
 # bump when a change alters the problems built from the same settings (2: OpenCV SLIC, numpy RANSAC; 3: the
 # per-superpixel laser geometry `laser_stats`, every other field as in 2; 4: pLDA's product in one BLAS thread, so
 # that its last bits no longer depend on the cores of the machine that prepares: pLDA and the unaries change by
-# ~1e-12, no label)
+# ~1e-12, no label; kept at 4 for the closed-form local shape, whose laser_stats columns differ from LAPACK's by
+# ≤ 3.2e-14 with every other field the same bits, docs/perception_laser.md)
 PIPELINE_VERSION = 4
 
 
@@ -252,11 +253,11 @@ _THREADS = {}
 
 
 def _side_threads() -> ThreadPoolExecutor:
-    """This process's six threads for the work prepare_frame runs beside the main thread (the laser side's
-    ground, clusters and local shape, FCN, texture, graph layout; made anew after a fork, which threads do not
-    survive)."""
+    """This process's threads for the work prepare_frame runs beside the main thread (the laser side's ground,
+    clusters and local shape, FCN, texture, graph layout; made anew after a fork, which threads do not survive).
+    Three, not one per job: on two cores six made frame 000008 4-6 % slower (docs/results/2026-12-25-realtime-profile-3.md)."""
     if _THREADS.get("pid") != os.getpid():
-        _THREADS.update(pid=os.getpid(), pool=ThreadPoolExecutor(6, thread_name_prefix="prepare-frame"))
+        _THREADS.update(pid=os.getpid(), pool=ThreadPoolExecutor(3, thread_name_prefix="prepare-frame"))
     return _THREADS["pool"]
 
 
