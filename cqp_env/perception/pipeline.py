@@ -255,7 +255,7 @@ _THREADS = {}
 def _side_threads() -> ThreadPoolExecutor:
     """This process's threads for the work prepare_frame runs beside the main thread (the laser side's ground,
     clusters and local shape, FCN, texture, graph layout; made anew after a fork, which threads do not survive).
-    Three, not one per job: on two cores six made frame 000008 4-6 % slower (docs/results/2026-12-25-realtime-profile-3.md)."""
+    Three, not one per job: on two cores more threads only contend (docs/results/2026-12-25-realtime-profile-3.md)."""
     if _THREADS.get("pid") != os.getpid():
         _THREADS.update(pid=os.getpid(), pool=ThreadPoolExecutor(3, thread_name_prefix="prepare-frame"))
     return _THREADS["pool"]
