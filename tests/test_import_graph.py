@@ -137,6 +137,7 @@ HEAVY_MODULES = {"cqp_env.perception.fcn": "torch", "cqp_env.perception.training
                  "cqp_env.perception.slic_kernel": "numba", "cqp_env.perception.pixel_sums": "numba",
                  "cqp_env.perception.radius_graph": "numba", "cqp_env.perception.bhattacharyya": "numba",
                  "cqp_env.perception.neighbour_covariance": "numba", "cqp_env.perception.neighbour_pairs": "numba",
+                 "cqp_env.perception.closed_form_shape": "numba",
                  "cqp_env.sources.synthetic": "open3d", "cqp_env.sources.synthetic.writer": "open3d",
                  "cqp_env.sources.synthetic.overlays": "open3d"}
 

@@ -18,7 +18,7 @@ from scipy.spatial import cKDTree
 
 from cqp_env.core.problem import LASER_STATS
 from cqp_env.perception.association import majority_cluster
-# the compiled loops (numba: covariances, pixel sums) are imported inside the functions that use them: numba takes
+# the compiled loops (numba: covariances, their shape, pixel sums) are imported inside the functions that use them: numba takes
 # a second to load and `cqp-env --help` must not pay for it
 
 COLUMN = {name: c for c, name in enumerate(LASER_STATS)}
