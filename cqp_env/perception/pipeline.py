@@ -192,7 +192,7 @@ def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels)
 
     image = frame.image
     pool = _side_threads()
-    laser_jobs = _laser_jobs(pool, frame, image.shape[:2], settings) if frame.has_scan else None
+    laser_job = pool.submit(_timed, _laser_side, pool, frame, image.shape[:2], settings) if frame.has_scan else None
     fcn_job = None if models.fcn is None else pool.submit(_timed, models.fcn.predict, image)
     superpixels, m = slic_superpixels(image, settings.n_segments, settings.compactness)
     size = superpixel_sizes(superpixels, m)
@@ -206,7 +206,7 @@ def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels)
     lap("features", beside=texture_seconds, waited=texture_wait)
     # ground and clusters joined before pLDA's product: RANSAC's BLAS limit is process-wide and restores the default
     # on its exit (the local shape may run on: its 3×3 eigh takes one thread whatever the limit)
-    scan_parts, laser_seconds, laser_wait = _joined_laser(laser_jobs[:2]) if laser_jobs else (None, 0.0, 0.0)
+    (scan_parts, laser_seconds), laser_wait = _joined(laser_job) if laser_job else ((None, 0.0), 0.0)
     with blas_threads(1):  # BLAS's thread count changes the product's last bits: one, whatever the machine's cores
         plda = models.plda.predict_proba(features)
     fcn_seconds = fcn_wait = 0.0
@@ -225,8 +225,8 @@ def prepare_frame(frame, settings: PerceptionSettings, models: PerceptionModels)
         laser, laser_meta = no_laser(m), {"laser": False, "laser_points": 0, "laser_clusters": 0, "laser_groups": 0}
         agree, differ = np.full(m, -1, dtype=np.int64), np.zeros((m, N_CLASSES), dtype=bool)
     else:
-        ground, cluster = scan_parts
-        (shape, shape_seconds), shape_wait = _joined(laser_jobs[2])
+        ground, cluster, shape_job = scan_parts
+        (shape, shape_seconds), shape_wait = _joined(shape_job)
         scan = LaserScan(ground.plane, ground.points, ground.projection, cluster, shape)
         laser_side = laser_constraints(frame, superpixels, m, settings, scan)
         laser, laser_meta = laser_side.association, {"laser": True, **laser_side.meta()}
@@ -261,29 +261,18 @@ def _side_threads() -> ThreadPoolExecutor:
     return _THREADS["pool"]
 
 
-def _laser_jobs(pool, frame, image_shape, settings):
-    """Side jobs of laser_scan: (ground, clusters, local shape), the last two beside each other once the first
-    is done (a job waits only for one submitted before it, so the pool's FIFO order cannot deadlock)."""
-    ground = pool.submit(_timed, laser_ground, frame, image_shape, settings)
-    return (ground, pool.submit(_then, ground, laser_clusters, settings),
-            pool.submit(_then, ground, laser_shape, settings))
-
-
-def _joined_laser(jobs):
-    """((LaserGround, cluster ids), their seconds, seconds the main thread waited) of the first two laser jobs."""
-    ((ground, ground_seconds), ground_wait), ((cluster, cluster_seconds), cluster_wait) = map(_joined, jobs)
-    return (ground, cluster), ground_seconds + cluster_seconds, ground_wait + cluster_wait
+def _laser_side(pool, frame, image_shape, settings):
+    """(LaserGround, cluster ids, the local shape's job): ground and projection, then the local shape handed to the
+    pool and the clusters found here beside it; no side thread ever waits for another."""
+    ground = laser_ground(frame, image_shape, settings)
+    shape_job = pool.submit(_timed, laser_shape, ground, settings)
+    return ground, laser_clusters(ground, settings), shape_job
 
 
 def _timed(function, *args):
     """(function(*args), the seconds it took)."""
     start = time.perf_counter()
     return function(*args), time.perf_counter() - start
-
-
-def _then(job, function, *args):
-    """(function(job's result, *args), the seconds it took): a side job after another one."""
-    return _timed(function, job.result()[0], *args)
 
 
 def _joined(job):
@@ -333,7 +322,7 @@ def no_laser(m: int) -> LaserAssociation:
 
 def laser_scan(frame, image_shape, settings: PerceptionSettings) -> LaserScan:
     """Ground plane of the whole scan, and Euclidean clusters and local shape of the non-ground points seen by the
-    camera (prepare_frame runs the three parts in side threads, the last two beside each other)."""
+    camera (prepare_frame runs them in side threads: the ground, then the clusters beside the local shape)."""
     ground = laser_ground(frame, image_shape, settings)
     return LaserScan(ground.plane, ground.points, ground.projection, laser_clusters(ground, settings),
                      laser_shape(ground, settings))
